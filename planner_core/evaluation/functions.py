@@ -27,6 +27,7 @@ from functools import lru_cache
 import numpy as np
 
 from planner_core.errors import InputError
+from planner_core.evaluation import function_kernels
 
 VectorFunction = Callable[[np.ndarray], np.ndarray]
 
@@ -190,10 +191,51 @@ class BenchmarkFunction:
         return x if self.shift is None else x + self.shift
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        """Evaluate rows of ``x`` (shape (pop, dimension)); returns shape (pop,)."""
+        """Evaluate rows of ``x`` (shape (pop, dimension)); returns shape (pop,).
+
+        A 2-D float64 ``x`` goes through the compiled kernel of the function
+        (:mod:`planner_core.evaluation.function_kernels`, bit for bit the numpy
+        function below); anything else through :meth:`reference`.
+        """
+        kernel = _KERNELS.get(self.plain)
+        if (
+            kernel is None
+            or not isinstance(x, np.ndarray)
+            or x.dtype != np.float64
+            or x.ndim != 2
+            or x.shape[1] != self.dimension
+        ):
+            return self.reference(x)
+        out = np.empty(x.shape[0])
+        shift = _zeros(self.dimension) if self.shift is None else self.shift
+        if self.plain is griewank:
+            kernel(x, shift, _inverse_sqrt_index(self.dimension), out)
+        else:
+            kernel(x, shift, out)
+        return out
+
+    def reference(self, x: np.ndarray) -> np.ndarray:
+        """The numpy definition: ``plain(x)``, or ``plain(x - shift)`` for a shifted variant."""
         if self.shift is None:
             return self.plain(x)
         return self.plain(x - self.shift)
+
+
+@lru_cache(maxsize=32)
+def _zeros(n: int) -> np.ndarray:
+    out = np.zeros(n)
+    out.flags.writeable = False
+    return out
+
+
+#: Compiled form of each plain function (``kernel(x, shift, [1/sqrt(i),] out)``).
+_KERNELS: dict[VectorFunction, Callable[..., None]] = {
+    schwefel_2_21: function_kernels.schwefel_2_21,
+    rosenbrock: function_kernels.rosenbrock,
+    rastrigin: function_kernels.rastrigin,
+    griewank: function_kernels.griewank,
+    penalized_2: function_kernels.penalized_2,
+}
 
 
 _PLAIN: dict[str, tuple[str, VectorFunction, float, float, bool]] = {

@@ -44,10 +44,10 @@ from planner_core.search.optimizers.base import (
     MFOParams,
     Optimizer,
     State,
-    clip_to_bounds,
     random_population,
 )
 from planner_core.search.optimizers.ranking import CostRanking, Ranking
+from planner_core.search.optimizers.spiral_kernels import spiral_factors, spiral_move
 
 #: Spiral draws per block of iterations. 8192 doubles (64 KiB) stay below glibc's
 #: mmap threshold and in cache; larger blocks measured slower (page faults).
@@ -360,8 +360,11 @@ class MFO(Optimizer[MothFlameState]):
         """Draw the spiral numbers of the next block of iterations (from ``iteration``)."""
         k = self._block_length(s, iteration)
         r = s.draw("random", (k, s.n, s.lb.size))
-        a = s.a[iteration - 1 : iteration - 1 + k, None, None]
-        s.factors = spiral_factor(spiral_t(a, r, out=r), self.params.b, overwrite_t=True)
+        # spiral_factor(spiral_t(a, r), b) in one compiled pass, bit for bit.
+        spiral_factors(
+            r.reshape(-1, s.n * s.lb.size), s.a[iteration - 1 : iteration - 1 + k], self.params.b
+        )
+        s.factors = r
         s.block_start = iteration - 1
 
     # ---- one iteration
@@ -375,9 +378,8 @@ class MFO(Optimizer[MothFlameState]):
         if k >= s.factors.shape[1]:
             self._refill(s, iteration)
             k = 0
-        moths = s.moths
-        spiral_update(moths, s.flames, s.flame_no[iteration - 1], s.factors[:, k], out=moths)
-        clip_to_bounds(moths, s.lb_full, s.ub_full)
+        # spiral_update then clip_to_bounds, in place, in one compiled pass, bit for bit.
+        spiral_move(s.moths, s.flames, s.flame_no[iteration - 1], s.factors[:, k], s.lb, s.ub)
         s.moth_cost[:], s.moth_violation[:] = s.evaluate_runs(s.moths_view)
         s.merge()
         s.offer(s.flames[:, 0], s.flame_cost[:, 0], s.flame_violation[:, 0])
