@@ -34,43 +34,87 @@ TWO_PI = 2.0 * math.pi
 THREE_PI = 3.0 * math.pi
 
 
-def _pairwise_py(a: np.ndarray, lo: int, n: int) -> float:
-    """numpy's ``pairwise_sum`` of ``a[lo:lo + n]`` (``n >= 1``), the same additions."""
+def _block_sum_py(a: np.ndarray, lo: int, n: int) -> float:
+    """numpy's ``pairwise_sum`` of ``a[lo:lo + n]`` for ``1 <= n <= PW_BLOCKSIZE``."""
     if n < 8:
         res = 0.0
         for i in range(lo, lo + n):
             res += a[i]
         return res
+    r0 = a[lo]
+    r1 = a[lo + 1]
+    r2 = a[lo + 2]
+    r3 = a[lo + 3]
+    r4 = a[lo + 4]
+    r5 = a[lo + 5]
+    r6 = a[lo + 6]
+    r7 = a[lo + 7]
+    i = 8
+    stop = n - n % 8
+    while i < stop:
+        p = lo + i
+        r0 += a[p]
+        r1 += a[p + 1]
+        r2 += a[p + 2]
+        r3 += a[p + 3]
+        r4 += a[p + 4]
+        r5 += a[p + 5]
+        r6 += a[p + 6]
+        r7 += a[p + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+def _pairwise_py(a: np.ndarray, lo: int, n: int) -> float:
+    """numpy's ``pairwise_sum`` of ``a[lo:lo + n]`` (``n >= 1``), the same additions.
+
+    Beyond ``PW_BLOCKSIZE`` numpy sums two halves recursively (the first half
+    ``n // 2`` rounded down to a multiple of 8) and adds them; that recursion runs
+    here on an explicit stack (numba cannot cache a recursive function).
+    """
     if n <= PW_BLOCKSIZE:
-        r0 = a[lo]
-        r1 = a[lo + 1]
-        r2 = a[lo + 2]
-        r3 = a[lo + 3]
-        r4 = a[lo + 4]
-        r5 = a[lo + 5]
-        r6 = a[lo + 6]
-        r7 = a[lo + 7]
-        i = 8
-        stop = n - n % 8
-        while i < stop:
-            p = lo + i
-            r0 += a[p]
-            r1 += a[p + 1]
-            r2 += a[p + 2]
-            r3 += a[p + 3]
-            r4 += a[p + 4]
-            r5 += a[p + 5]
-            r6 += a[p + 6]
-            r7 += a[p + 7]
-            i += 8
-        res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-        while i < n:
-            res += a[lo + i]
-            i += 1
-        return res
-    n2 = n // 2
-    n2 -= n2 % 8
-    return _pairwise(a, lo, n2) + _pairwise(a, lo + n2, n - n2)
+        return _block_sum(a, lo, n)
+    depth = 64
+    starts = np.empty(depth, np.int64)
+    sizes = np.empty(depth, np.int64)
+    left_done = np.zeros(depth, np.bool_)
+    left = np.empty(depth)
+    starts[0] = lo
+    sizes[0] = n
+    top = 0
+    while True:
+        m = sizes[top]
+        if m > PW_BLOCKSIZE and not left_done[top]:
+            # descend into the first half
+            half = m // 2
+            half -= half % 8
+            starts[top + 1] = starts[top]
+            sizes[top + 1] = half
+            left_done[top + 1] = False
+            top += 1
+            continue
+        value = _block_sum(a, starts[top], m)
+        # deliver the value of node ``top`` to its parents
+        while True:
+            if top == 0:
+                return value
+            top -= 1
+            if not left_done[top]:
+                # it was the first half: keep it, descend into the second
+                left[top] = value
+                left_done[top] = True
+                half = sizes[top] // 2
+                half -= half % 8
+                starts[top + 1] = starts[top] + half
+                sizes[top + 1] = sizes[top] - half
+                left_done[top + 1] = False
+                top += 1
+                break
+            value = left[top] + value
 
 
 def _row_sum_py(a: np.ndarray, n: int) -> float:
@@ -194,6 +238,7 @@ def _penalized_2_py(x: np.ndarray, shift: np.ndarray, out: np.ndarray) -> None:
 
 
 if njit is not None:
+    _block_sum = njit(cache=True, nogil=True)(_block_sum_py)
     _pairwise = njit(cache=True, nogil=True)(_pairwise_py)
     _row_sum = njit(cache=True, nogil=True)(_row_sum_py)
     schwefel_2_21 = njit(cache=True, nogil=True)(_schwefel_2_21_py)
@@ -202,6 +247,7 @@ if njit is not None:
     griewank = njit(cache=True, nogil=True)(_griewank_py)
     penalized_2 = njit(cache=True, nogil=True)(_penalized_2_py)
 else:  # pragma: no cover - numba is a project dependency
+    _block_sum = _block_sum_py
     _pairwise = _pairwise_py
     _row_sum = _row_sum_py
     schwefel_2_21 = _schwefel_2_21_py
