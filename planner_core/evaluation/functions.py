@@ -193,9 +193,11 @@ class BenchmarkFunction:
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """Evaluate rows of ``x`` (shape (pop, dimension)); returns shape (pop,).
 
-        A 2-D float64 ``x`` goes through the compiled kernel of the function
-        (:mod:`planner_core.evaluation.function_kernels`, bit for bit the numpy
-        function below); anything else through :meth:`reference`.
+        A C-contiguous 2-D float64 ``x`` (what the optimizers pass) goes through the
+        compiled kernel of the function (:mod:`planner_core.evaluation.function_kernels`,
+        bit for bit the numpy function); anything else through :meth:`reference`
+        (numpy's sums follow the memory layout: over a Fortran-ordered array it
+        adds the terms one by one, not pairwise).
         """
         kernel = _KERNELS.get(self.plain)
         if (
@@ -204,6 +206,7 @@ class BenchmarkFunction:
             or x.dtype != np.float64
             or x.ndim != 2
             or x.shape[1] != self.dimension
+            or not x.flags.c_contiguous
         ):
             return self.reference(x)
         out = np.empty(x.shape[0])

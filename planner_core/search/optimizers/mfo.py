@@ -47,7 +47,11 @@ from planner_core.search.optimizers.base import (
     random_population,
 )
 from planner_core.search.optimizers.ranking import CostRanking, Ranking
-from planner_core.search.optimizers.spiral_kernels import spiral_factors, spiral_move
+from planner_core.search.optimizers.spiral_kernels import (
+    merge_by_cost,
+    spiral_factors,
+    spiral_move,
+)
 
 #: Spiral draws per block of iterations. 8192 doubles (64 KiB) stay below glibc's
 #: mmap threshold and in cache; larger blocks measured slower (page faults).
@@ -381,8 +385,14 @@ class MFO(Optimizer[MothFlameState]):
         # spiral_update then clip_to_bounds, in place, in one compiled pass, bit for bit.
         spiral_move(s.moths, s.flames, s.flame_no[iteration - 1], s.factors[:, k], s.lb, s.ub)
         s.moth_cost[:], s.moth_violation[:] = s.evaluate_runs(s.moths_view)
-        s.merge()
-        s.offer(s.flames[:, 0], s.flame_cost[:, 0], s.flame_violation[:, 0])
+        if type(s.ranking) is CostRanking:
+            # merge then offer, in one compiled pass, bit for bit.
+            merge_by_cost(
+                s.pool, s.pool_cost, s.pool_violation, s.n, s.best_x, s.best_cost, s.best_violation
+            )
+        else:
+            s.merge()
+            s.offer(s.flames[:, 0], s.flame_cost[:, 0], s.flame_violation[:, 0])
 
 
 __all__ = [

@@ -7,7 +7,10 @@ data instead of one numpy call per operation:
 
 * :func:`spiral_factors` is ``spiral_factor(spiral_t(a, r), b)`` (with its
   ``cos_2pi``) for a block of draws;
-* :func:`spiral_move` is ``spiral_update`` followed by ``clip_to_bounds``.
+* :func:`spiral_move` is ``spiral_update`` followed by ``clip_to_bounds``;
+* :func:`merge_by_cost` is ``MothFlameState.merge`` followed by ``State.offer`` of
+  the best flame under :class:`~planner_core.search.optimizers.ranking.CostRanking`
+  (a stable sort of the costs, NaN last, as numpy's ``argsort(kind="stable")``).
 
 Bit for bit means: no ``fastmath`` and no contraction of a multiply and an add into
 one fused multiply-add (numba emits neither without ``fastmath``), and the
@@ -92,11 +95,84 @@ def _spiral_move_py(
                 moths[q, i, j] = d
 
 
+def _cost_less_py(a: float, b: float) -> bool:
+    """numpy's sort order of floats: ``a < b``, and every number before NaN."""
+    return a < b or (b != b and a == a)
+
+
+def _stable_order_py(cost: np.ndarray, lo: int, hi: int, order: np.ndarray) -> None:
+    """``order[lo:hi]`` becomes ``lo..hi-1`` sorted by ``cost`` (stable, NaN last)."""
+    for i in range(lo, hi):
+        c = cost[i]
+        j = i - 1
+        while j >= lo and _cost_less(c, cost[order[j]]):
+            order[j + 1] = order[j]
+            j -= 1
+        order[j + 1] = i
+
+
+def _merge_by_cost_py(
+    pool: np.ndarray,
+    pool_cost: np.ndarray,
+    pool_violation: np.ndarray,
+    n: int,
+    best_x: np.ndarray,
+    best_cost: np.ndarray,
+    best_violation: np.ndarray,
+) -> None:
+    """Each run's flames become the best ``n`` of its ``[moths; flames]`` by cost (stable).
+
+    ``pool`` (R, 2n, n_var), ``pool_cost`` and ``pool_violation`` (R, 2n) hold the
+    moths in rows ``[0, n)`` and the flames in ``[n, 2n)``, as ``MothFlameState``.
+    The order is numpy's ``argsort(kind="stable")`` of the pool's costs: the moths
+    and the flames are each sorted (stable insertion sorts; the flames usually are
+    already), then merged taking the moth on ties, which is the stable order of
+    the pool. Then the best flame replaces the run's best if
+    ``cost - best_cost < 0`` (``CostRanking.better_many``), as ``State.offer`` does.
+    """
+    runs, m, n_var = pool.shape
+    order = np.empty(m, np.int64)
+    rows = np.empty((n, n_var))
+    costs = np.empty(n)
+    violations = np.empty(n)
+    for q in range(runs):
+        cost = pool_cost[q]
+        _stable_order(cost, 0, n, order)
+        _stable_order(cost, n, m, order)
+        i = 0
+        j = n
+        for k in range(n):
+            # the moth unless the flame is strictly better (ties keep the moth first)
+            if j < m and (i >= n or _cost_less(cost[order[j]], cost[order[i]])):
+                src = order[j]
+                j += 1
+            else:
+                src = order[i]
+                i += 1
+            rows[k] = pool[q, src]
+            costs[k] = cost[src]
+            violations[k] = pool_violation[q, src]
+        for k in range(n):
+            pool[q, n + k] = rows[k]
+            cost[n + k] = costs[k]
+            pool_violation[q, n + k] = violations[k]
+        if cost[n] - best_cost[q] < 0.0:
+            best_cost[q] = cost[n]
+            best_violation[q] = pool_violation[q, n]
+            best_x[q] = pool[q, n]
+
+
 if njit is not None:
+    _cost_less = njit(cache=True, nogil=True)(_cost_less_py)
+    _stable_order = njit(cache=True, nogil=True)(_stable_order_py)
+    merge_by_cost = njit(cache=True, nogil=True)(_merge_by_cost_py)
     spiral_factors = njit(cache=True, nogil=True)(_spiral_factors_py)
     spiral_move = njit(cache=True, nogil=True)(_spiral_move_py)
 else:  # pragma: no cover - numba is a project dependency
+    _cost_less = _cost_less_py
+    _stable_order = _stable_order_py
+    merge_by_cost = _merge_by_cost_py
     spiral_factors = _spiral_factors_py
     spiral_move = _spiral_move_py
 
-__all__ = ["spiral_factors", "spiral_move"]
+__all__ = ["merge_by_cost", "spiral_factors", "spiral_move"]
