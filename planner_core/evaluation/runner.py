@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 import platform
 import sys
+import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -37,6 +38,7 @@ def run_tasks(
     workers: int = 1,
     progress: Progress | None = None,
     chunks_per_worker: int = 8,
+    meanwhile: Callable[[], object] | None = None,
 ) -> list[R]:
     """``[run(t) for t in tasks]``, in ``workers`` processes when > 1; results in task order.
 
@@ -52,20 +54,35 @@ def run_tasks(
     chunks_per_worker : int
         Tasks are sent in chunks of ``len(tasks) // (chunks_per_worker * workers)``
         (at least 1): fewer round trips, still balanced.
+    meanwhile : callable, optional
+        Run in a thread of this process once the worker processes exist (so that
+        they do not inherit a thread), while this process only waits for them: work
+        the caller needs afterwards, such as an import. With one worker it runs
+        first.
     """
     out: list[R] = []
     if workers <= 1:
+        if meanwhile is not None:
+            meanwhile()
         for task in tasks:
             out.append(run(task))
             if progress is not None:
                 progress.update(1)
         return out
     chunk = max(1, len(tasks) // (chunks_per_worker * workers))
+    thread = None
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        for result in pool.map(run, tasks, chunksize=chunk):
+        # map submits every task: the worker processes are forked by then
+        results = pool.map(run, tasks, chunksize=chunk)
+        if meanwhile is not None:
+            thread = threading.Thread(target=meanwhile, daemon=True)
+            thread.start()
+        for result in results:
             out.append(result)
             if progress is not None:
                 progress.update(1)
+    if thread is not None:
+        thread.join()
     return out
 
 

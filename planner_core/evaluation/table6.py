@@ -23,6 +23,7 @@ functions are selected, nor on the number of worker processes.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 import time
 import zlib
@@ -151,14 +152,64 @@ class _RunsDone:
         return self.bar.update(next(self.sizes))
 
 
+#: Relative CPU time of a batch per run, iteration, moth and variable, by plain function
+#: and by algorithm (measured: the functions with a ``cos`` or ``sin`` per coordinate
+#: cost about half a spiral step more). Only the order in which batches are handed to
+#: the worker processes depends on it, never a result.
+FUNCTION_WEIGHT = {
+    "schwefel_2_21": 1.0,
+    "rosenbrock": 1.0,
+    "rastrigin": 1.5,
+    "griewank": 1.5,
+    "penalized_2": 1.5,
+}
+ALGORITHM_WEIGHT = {"mfo": 1.0, "tcsa_mfo": 1.15, "oltc_mfo": 1.2}
+
+
+def batch_weight(group: Sequence[Task]) -> float:
+    """The estimated CPU time of a batch, in arbitrary units (for the order of the work)."""
+    t = group[0]
+    size = len(group) * t.iterations * t.population * t.dimension
+    function = FUNCTION_WEIGHT.get(t.function.removeprefix("shifted_"), 1.5)
+    return size * function * ALGORITHM_WEIGHT.get(t.algorithm, 1.2)
+
+
+def load_kernels(groups: Sequence[Sequence[Task]]) -> None:
+    """Load (or compile) every compiled kernel the batches use, in this process.
+
+    Two runs of two iterations of every algorithm on every function: the worker
+    processes forked afterwards find the kernels loaded, instead of each loading
+    them (or, on a fresh cache, each compiling them at the same time).
+    """
+    done: set[tuple[str, str, int, int]] = set()
+    for group in groups:
+        t = group[0]
+        key = (t.algorithm, t.function, t.population, t.dimension)
+        if key not in done:
+            done.add(key)
+            run_batch([dataclasses.replace(t, iterations=2, run=r) for r in range(2)])
+
+
+def _import_statistics() -> None:
+    import scipy.stats  # noqa: F401 - for ranksum_p, while the workers run
+
+
 def run_all(tasks: Sequence[Task], workers: int, progress: bool) -> list[RunOutcome]:
     """Run ``tasks`` in batches (in ``workers`` processes if > 1) with a progress bar.
 
-    Outcomes come back in the order of ``tasks``.
+    With several workers the kernels are loaded first, in this process, and the
+    batches are handed out largest first (:func:`batch_weight`), so that the last
+    ones are small and the workers end together. Outcomes come back in the order
+    of ``tasks``.
     """
     groups = batches(tasks)
+    if workers > 1:
+        groups.sort(key=batch_weight, reverse=True)
+        load_kernels(groups)
     with progress_bar(len(tasks), "bench", "run", progress) as bar:
-        outcomes = run_tasks(run_batch, groups, workers, _RunsDone(bar, groups))
+        outcomes = run_tasks(
+            run_batch, groups, workers, _RunsDone(bar, groups), meanwhile=_import_statistics
+        )
     done = {o.task: o for group in outcomes for o in group}
     return [done[t] for t in tasks]
 
