@@ -81,7 +81,7 @@ def test_spiral_move_is_update_then_clip(flame_no: int) -> None:
     want = spiral_update(moths, flames, flame_no, factor[:, 2])
     clip_to_bounds(want, np.tile(lb, (runs, n, 1)), np.tile(ub, (runs, n, 1)))
     got = pool.copy()
-    spiral_move(got[:, :n], got[:, n:], flame_no, factor[:, 2], lb, ub)
+    spiral_move(got, n, flame_no, factor, 2, lb, ub)
     np.testing.assert_array_equal(bits(got[:, :n]), bits(want))
     np.testing.assert_array_equal(bits(got[:, n:]), bits(flames))  # flames untouched
     assert np.isnan(got[0, 0, 0])  # NaN passes the clip, as through np.maximum/minimum

@@ -254,10 +254,6 @@ class MothFlameState(State):
         self.pool_rows = self.pool.reshape(runs * 2 * population, n_var)
         self.row_offset = (2 * population) * np.arange(runs)[:, None]
         self.run_index = np.arange(runs)
-        # Bounds broadcast to the moths' shape: clipping is twice as fast without
-        # broadcasting.
-        self.lb_full = np.tile(base.lb, (runs, population, 1))
-        self.ub_full = np.tile(base.ub, (runs, population, 1))
         # A read-only view of the moths: what the objective receives (for one run,
         # without a copy).
         self.moths_view = self.moths.view()
@@ -383,7 +379,7 @@ class MFO(Optimizer[MothFlameState]):
             self._refill(s, iteration)
             k = 0
         # spiral_update then clip_to_bounds, in place, in one compiled pass, bit for bit.
-        spiral_move(s.moths, s.flames, s.flame_no[iteration - 1], s.factors[:, k], s.lb, s.ub)
+        spiral_move(s.pool, s.n, s.flame_no[iteration - 1], s.factors, k, s.lb, s.ub)
         s.moth_cost[:], s.moth_violation[:] = s.evaluate_runs(s.moths_view)
         if type(s.ranking) is CostRanking:
             # merge then offer, in one compiled pass, bit for bit.

@@ -64,35 +64,35 @@ def _spiral_factors_py(r: np.ndarray, a: np.ndarray, b: float) -> None:
 
 
 def _spiral_move_py(
-    moths: np.ndarray,
-    flames: np.ndarray,
+    pool: np.ndarray,
+    n: int,
     flame_no: int,
-    factor: np.ndarray,
+    factors: np.ndarray,
+    k: int,
     lb: np.ndarray,
     ub: np.ndarray,
 ) -> None:
-    """Move the moths (shape (R, N, n_var)) in place: ``spiral_update`` then the clip.
+    """Move the moths in place: ``spiral_update`` with ``factors[:, k]``, then the clip.
 
-    Moth i goes to ``|F_i - M_i|*factor_i + F_c`` (``c = min(i, flame_no - 1)``),
-    then ``maximum(., lb)`` and ``minimum(., ub)`` (``lb``, ``ub`` shape (n_var,));
-    NaN stays NaN, as through numpy's ``maximum`` and ``minimum``.
+    ``pool`` (R, 2n, n_var) holds the moths in rows ``[0, n)`` and the flames in
+    ``[n, 2n)`` (``MothFlameState.pool``); ``factors`` (R, K, n, n_var) is the
+    block of spiral factors. Moth i goes to ``|F_i - M_i|*factor_i + F_c``
+    (``c = min(i, flame_no - 1)``), then ``maximum(., lb)`` and ``minimum(., ub)``
+    (``lb``, ``ub`` shape (n_var,)); NaN stays NaN, as through numpy's ``maximum``
+    and ``minimum``.
     """
-    runs, n, n_var = moths.shape
+    runs, _, n_var = pool.shape
     for q in range(runs):
         for i in range(n):
-            c = i if i < flame_no else flame_no - 1
+            c = n + (i if i < flame_no else flame_no - 1)
             for j in range(n_var):
-                d = flames[q, i, j] - moths[q, i, j]
+                d = pool[q, n + i, j] - pool[q, i, j]
                 d = abs(d)
-                d *= factor[q, i, j]
-                d += flames[q, c, j]
-                lo = lb[j]
-                if d < lo:
-                    d = lo
-                hi = ub[j]
-                if d > hi:
-                    d = hi
-                moths[q, i, j] = d
+                d *= factors[q, k, i, j]
+                d += pool[q, c, j]
+                d = lb[j] if d < lb[j] else d
+                d = ub[j] if d > ub[j] else d
+                pool[q, i, j] = d
 
 
 def _cost_less_py(a: float, b: float) -> bool:
@@ -149,17 +149,20 @@ def _merge_by_cost_py(
             else:
                 src = order[i]
                 i += 1
-            rows[k] = pool[q, src]
+            for e in range(n_var):
+                rows[k, e] = pool[q, src, e]
             costs[k] = cost[src]
             violations[k] = pool_violation[q, src]
         for k in range(n):
-            pool[q, n + k] = rows[k]
+            for e in range(n_var):
+                pool[q, n + k, e] = rows[k, e]
             cost[n + k] = costs[k]
             pool_violation[q, n + k] = violations[k]
         if cost[n] - best_cost[q] < 0.0:
             best_cost[q] = cost[n]
             best_violation[q] = pool_violation[q, n]
-            best_x[q] = pool[q, n]
+            for e in range(n_var):
+                best_x[q, e] = pool[q, n, e]
 
 
 if njit is not None:
