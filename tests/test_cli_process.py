@@ -40,3 +40,78 @@ def test_the_process_command_freezes_what_it_imported() -> None:
     )
     assert done.stdout.split() == ["2", "True", "0", "True"]
     assert "uavplan bench: error: --runs: must be >= 1, got 0" in done.stderr
+
+
+def _plan_process(mission: Path, out: Path) -> subprocess.CompletedProcess[str]:
+    code = (
+        "import atexit, sys\n"
+        "from planner_core.cli.main import main\n"
+        "atexit.register(lambda: print('interpreter teardown'))\n"
+        f"sys.argv = ['uavplan', 'plan', {str(mission)!r}, '-o', {str(out)!r}, '--no-progress']\n"
+        "sys.exit(main())\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    return subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+
+
+def test_plan_ends_its_process_at_once_with_its_output_and_exit_code(tmp_path: Path) -> None:
+    import copy
+    import json
+
+    from tests.conftest import SMALL_MISSION
+
+    mission = tmp_path / "m.json"
+    mission.write_text(json.dumps(copy.deepcopy(SMALL_MISSION)))
+    out = tmp_path / "plan.geojson"
+    done = _plan_process(mission, out)
+    doc = json.loads(out.read_text())
+    feasible = doc["coordination"]["feasible"]
+    assert done.returncode == (0 if feasible else 1), done.stderr
+    # everything printed arrived (the streams are flushed), the teardown never ran
+    assert done.stdout.splitlines()[-1] == f"wrote {out}"
+    assert "interpreter teardown" not in done.stdout
+    # bad input: exit 2 with its one-line reason, at once too
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({**SMALL_MISSION, "uavs": []}))
+    done = _plan_process(bad, out)
+    assert done.returncode == 2 and "uavplan plan: error: uavs" in done.stderr
+    assert "interpreter teardown" not in done.stdout
+
+
+def test_a_command_without_exit_at_once_tears_down_as_usual() -> None:
+    code = (
+        "import atexit, sys\n"
+        "from planner_core.cli.main import main\n"
+        "atexit.register(lambda: print('interpreter teardown'))\n"
+        "sys.argv = ['uavplan', 'bench', '--runs', '0']\n"
+        "sys.exit(main())\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert done.returncode == 2 and done.stdout.strip() == "interpreter teardown"
+
+
+def test_a_plan_imports_neither_scipy_optimize_nor_scipy_sparse(tmp_path: Path) -> None:
+    # 0.4 s of every plan process before the LP went to highspy and the
+    # visibility graph's Dijkstra to planner_core.search.graph (issue 21)
+    import copy
+    import json
+
+    from tests.conftest import SMALL_MISSION
+
+    mission = tmp_path / "m.json"
+    mission.write_text(json.dumps(copy.deepcopy(SMALL_MISSION)))
+    code = (
+        "import sys\n"
+        "from planner_core.cli.main import main\n"
+        f"rc = main(['plan', {str(mission)!r}, '-o', {str(tmp_path / 'p.geojson')!r},"
+        " '--no-progress'])\n"
+        "print(rc, sorted(m for m in sys.modules if m.startswith(('scipy.optimize',"
+        " 'scipy.sparse'))))\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    done = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    )
+    rc, loaded = done.stdout.splitlines()[-1].split(" ", 1)
+    assert rc in ("0", "1") and loaded == "[]"

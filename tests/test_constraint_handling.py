@@ -70,9 +70,47 @@ def test_penalty_count_is_the_papers_algorithm_bit_for_bit(name: str) -> None:
 
 
 @pytest.mark.parametrize("name", sorted(OPTIMIZERS))
+def test_the_papers_configuration_defaults_to_its_penalty_bit_for_bit(name: str) -> None:
+    # constraints and weights not given: axis encoding, no warm start, random start
+    sc = build_scenario(parse_mission(mission(algorithm=name)))
+    assert sc.mission.planner.constraints.mode is None
+    assert sc.mission.planner.constraint_mode() == "penalty"
+    explicit = mission(algorithm=name, constraints={"mode": "penalty"})
+    explicit["planner"]["weights"] = {"penalty_mode": "count"}
+    a, b = plan_uav(sc, "u", 11), plan_uav(build_scenario(parse_mission(explicit)), "u", 11)
+    np.testing.assert_array_equal(a.x, b.x)
+    np.testing.assert_array_equal(a.history, b.history)
+    assert a.extra["constraints"] == "penalty"
+
+
+@pytest.mark.parametrize(
+    ("planner", "mode"),
+    [
+        ({}, "penalty"),
+        ({"initialization": "geometric"}, "feasibility"),
+        ({"warm_start": "reference"}, "feasibility"),
+        ({"encoding": "guide"}, "feasibility"),
+        ({"constraints": {"epsilon": {"quantile": 0.5}}}, "feasibility"),
+        ({"constraints": {"threat_measure": "chord"}}, "feasibility"),
+        ({"encoding": "guide", "constraints": {"mode": "penalty"}}, "penalty"),
+        ({"constraints": {"mode": "feasibility"}}, "feasibility"),
+    ],
+)
+def test_default_constraint_mode_follows_the_configuration(
+    planner: dict[str, Any], mode: str
+) -> None:
+    p = parse_mission(mission(**planner)).planner
+    assert p.constraint_mode() == mode
+    assert p.resolved_constraints().mode == mode
+    # a stored (dumped) and parsed mission resolves alike
+    again = parse_mission(parse_mission(mission(**planner)).model_dump(mode="json")).planner
+    assert again.constraint_mode() == mode
+
+
+@pytest.mark.parametrize("name", sorted(OPTIMIZERS))
 def test_feasibility_mode_reports_cost_without_penalty_and_the_violation(name: str) -> None:
-    sc = build_scenario(parse_mission(mission(algorithm=name)))  # the default mode
-    assert sc.mission.planner.constraints.mode == "feasibility"
+    doc = mission(algorithm=name, constraints={"mode": "feasibility"})
+    sc = build_scenario(parse_mission(doc))
     up = sc.uavs[0]
     route = plan_uav(sc, "u", 11)
     # the axis encoding measures the threats by chord and depth (threat_measure None)
@@ -90,8 +128,8 @@ def test_epsilon_level_runs_from_the_mission() -> None:
     assert sc.mission.planner.constraints.epsilon is not None
     a, b = plan_uav(sc, "u", 4), plan_uav(sc, "u", 4)
     np.testing.assert_array_equal(a.x, b.x)
-    plain = plan_uav(build_scenario(parse_mission(mission())), "u", 4)
-    assert not np.array_equal(plain.x, a.x)
+    plain = mission(constraints={"mode": "feasibility"})
+    assert not np.array_equal(plan_uav(build_scenario(parse_mission(plain)), "u", 4).x, a.x)
 
 
 def test_geometric_population_is_smooth_and_in_the_band() -> None:
@@ -196,7 +234,8 @@ def test_threat_measure_chord_depth_by_hand() -> None:
 
 def test_threat_measure_is_the_pipelines_choice_unless_given() -> None:
     # axis encoding, threat_measure None: chord_depth; 'chord' given: the chord alone
-    seeded = plan_uav(build_scenario(parse_mission(mission())), "u", 7)
+    plain_doc = mission(constraints={"mode": "feasibility"})
+    seeded = plan_uav(build_scenario(parse_mission(plain_doc)), "u", 7)
     chord_doc = mission(constraints={"mode": "feasibility", "threat_measure": "chord"})
     chord = plan_uav(build_scenario(parse_mission(chord_doc)), "u", 7)
     depth_doc = mission(constraints={"mode": "feasibility", "threat_measure": "chord_depth"})

@@ -76,11 +76,17 @@ def test_a_refinement_that_finds_nothing_better_keeps_the_guide() -> None:
         assert route.refinement["improvement"] == 0.0  # type: ignore[index]
 
 
-def test_paper_mode_runs_exactly_the_papers_algorithm() -> None:
+@pytest.mark.parametrize("explicit", [False, True])
+def test_paper_mode_runs_exactly_the_papers_algorithm(explicit: bool) -> None:
+    # encoding "axis" with warm_start "none" is the paper's algorithm: its constraint
+    # handling (the count penalty) is the default of that configuration
     doc = copy.deepcopy(SMALL_MISSION)
-    doc["planner"].update(encoding="axis", warm_start="none", initialization="random")
-    doc["planner"]["constraints"] = {"mode": "penalty"}
-    doc["planner"]["weights"] = {"penalty_mode": "count"}
+    doc["planner"].update(encoding="axis", warm_start="none")
+    doc["planner"].pop("constraints", None)
+    doc["planner"].pop("weights", None)
+    if explicit:
+        doc["planner"]["constraints"] = {"mode": "penalty"}
+        doc["planner"]["weights"] = {"penalty_mode": "count"}
     sc = build_scenario(parse_mission(doc))
     up = sc.uavs[0]
     route = plan_uav(sc, "uav1", 7)
@@ -99,14 +105,46 @@ def test_paper_mode_runs_exactly_the_papers_algorithm() -> None:
     np.testing.assert_array_equal(route.waypoints, up.encoding.decode(ref.x))
 
 
-def test_no_guide_falls_back_and_says_why() -> None:
+def walled() -> dict[str, Any]:
+    """The small mission with a wall of tall no-fly cylinders from corner to corner."""
+    doc = copy.deepcopy(SMALL_MISSION)
+    doc["threats"] = [
+        {"kind": "no_fly", "center": [x, 3000.0 - x], "radius_m": 300.0, "height_m": 9000.0}
+        for x in np.arange(-400.0, 3401.0, 400.0)
+    ]
+    return doc
+
+
+def test_a_guide_too_long_by_proof_is_refined_and_says_why() -> None:
+    # the lower bound (the straight line) exceeds the range: the plan is the refined
+    # guide, which meets every limit but the range, with the guide's proof
     sc = build_scenario(parse_mission(short_range()))
     up = sc.uavs[0]
     answer = plan_guide(up)
-    assert isinstance(answer, NoGuide)
+    assert isinstance(answer, NoGuide) and answer.route is not None
+    assert answer.details["proof"] == "lower bound"
+    route = plan_uav(sc, "uav1", 1)
+    assert route.encoding == "guide" and route.method in ("guide", "guide+oltc_mfo")
+    assert not route.report.feasible and list(route.report.violated) == ["range"]
+    assert route.infeasibility is not None
+    assert route.infeasibility["source"] == "guide"
+    assert route.infeasibility["constraint"] == answer.constraint == "range"
+    assert route.infeasibility["statement"] == answer.statement
+    assert route.guide is not None and route.guide["found"] is False
+    assert route.refinement is not None
+
+
+def test_no_guide_falls_back_and_says_why() -> None:
+    sc = build_scenario(parse_mission(walled()))
+    up = sc.uavs[0]
+    answer = plan_guide(up)
+    assert isinstance(answer, NoGuide) and answer.route is None
+    assert answer.constraint.startswith("threat:")
     route = plan_uav(sc, "uav1", 1)
     assert route.encoding == "axis" and route.method == "oltc_mfo"
-    assert not route.report.feasible and "range" in route.report.violated
+    assert not route.report.feasible and any(
+        v.startswith("threat") for v in route.report.violated
+    )
     assert route.infeasibility is not None
     assert route.infeasibility["source"] == "guide"
     assert route.infeasibility["constraint"] == answer.constraint
@@ -127,7 +165,8 @@ def test_no_guide_plan_exits_1_with_the_statement_in_geojson_and_summary(
     assert props["feasibility"]["feasible"] is False
     statement = props["infeasibility"]["statement"]
     assert props["infeasibility"]["source"] == "guide" and statement
-    assert props["encoding"] == "axis" and props["guide"]["found"] is False
+    assert props["encoding"] == "guide" and props["guide"]["found"] is False
+    assert props["infeasibility"]["constraint"] == "range"
     text = capsys.readouterr().out
     assert f"uav1 cannot be planned feasibly: {statement}" in text
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 import time
 
 import numpy as np
@@ -72,14 +73,34 @@ def test_stall_hand_computed() -> None:
     assert not stall.done(progress(1, 97.1))
 
 
-def test_stall_counts_only_a_feasible_best() -> None:
+def test_stall_follows_debs_order() -> None:
     stall = Stall(2, 0.01)
     stall.start()
-    # infeasible, the cost rising as the violation falls: never a stall
+    # infeasible, the cost rising as the violation falls (by half or more): never a stall
     assert not any(stall.done(progress(i, 10.0 + i, 1.0 / i)) for i in range(1, 6))
     # feasible from iteration 6 on: the window starts there
     answers = [stall.done(progress(i, 50.0)) for i in range(6, 9)]
     assert answers == [False, False, True]
+
+
+def test_stall_of_an_infeasible_best_is_its_violation_stopping_to_fall() -> None:
+    stall = Stall(2, 0.01)
+    stall.start()
+    # violations 4.0, 3.0, 2.9, 2.89, 2.88: over 2 iterations they fall by 27.5 %, 3.7 %, 0.69 %
+    values = (4.0, 3.0, 2.9, 2.89, 2.88)
+    costs = (9.0, 8.0, 7.0, 1.0, 20.0)  # the cost is ignored while infeasible
+    answers = [
+        stall.done(progress(i, c, v)) for i, (c, v) in enumerate(zip(costs, values, strict=True), 1)
+    ]
+    assert answers == [False, False, False, False, True]
+    # a best that becomes feasible starts a new window, which needs K + 1 values
+    stall.start()
+    for i, v in enumerate((5.0, 5.0), 1):
+        stall.done(progress(i, 9.0, v))
+    assert [stall.done(progress(i, 9.0)) for i in (3, 4, 5)] == [False, False, True]
+    # infinite violations (every route NaN) are never a stall
+    stall.start()
+    assert not any(stall.done(progress(i, math.inf, math.inf)) for i in range(1, 6))
 
 
 def test_external_stop_and_any_of_report_what_fired() -> None:

@@ -12,8 +12,10 @@ not pay for matplotlib, scipy.stats, httpx or redis); the listing of
 from __future__ import annotations
 
 import argparse
+import contextlib
 import gc
 import importlib
+import os
 import sys
 from collections.abc import Sequence
 
@@ -115,13 +117,30 @@ def main(argv: Sequence[str] | None = None) -> int:
         gc.collect()
         gc.freeze()
     try:
-        return int(module.run(args))
+        code = int(module.run(args))
     except PlannerError as exc:
         print(f"uavplan {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+        code = 2
     except KeyboardInterrupt:
         print(f"uavplan {args.command}: interrupted", file=sys.stderr)
         return 130
+    if own_process and getattr(module, "EXIT_AT_ONCE", False):
+        _exit_at_once(code)
+    return code
+
+
+def _exit_at_once(code: int) -> None:
+    """End this process now, without tearing the interpreter down.
+
+    For a command that declares ``EXIT_AT_ONCE`` (its files written and closed, no
+    thread, process or handler left that needs the interpreter's exit): freeing
+    every module's objects one by one takes about 0.15 s after a plan, a tenth of
+    the process (issue 21). The standard streams are flushed first.
+    """
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError):  # a closed pipe: nothing more to say
+            stream.flush()
+    os._exit(code)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -25,6 +25,10 @@ from planner_core.outputs.qgc import dumps_plan
 from planner_core.pipeline.mission import MissionPlan, Overrides, plan_mission
 from planner_core.search.optimizers import ALGORITHMS
 
+#: Run as its process's own command, ``uavplan plan`` ends without the interpreter's
+#: teardown once its files are written (:func:`planner_core.cli.main._exit_at_once`).
+EXIT_AT_ONCE = True
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("mission", type=Path, help="the mission document (JSON)")

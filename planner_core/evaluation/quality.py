@@ -328,7 +328,7 @@ def run_task(task: Task) -> Outcome:
 def _handling_name(sc: Scenario) -> str:
     """The HANDLINGS name of a scenario's settings."""
     pl = sc.mission.planner
-    if pl.constraints.mode == "feasibility":
+    if pl.constraint_mode() == "feasibility":
         if pl.constraints.epsilon is not None:
             return "epsilon"
         return "chord" if pl.constraints.threat_measure == "chord" else "feasibility"

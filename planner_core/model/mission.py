@@ -334,10 +334,22 @@ class ConstraintSettings(BaseModel):
     lower ``mu1*loss_hc + mu2*loss_gd``), optionally with an epsilon level, the
     threats measured by ``threat_measure``
     (:mod:`planner_core.problem.objective`'s violation measure).
+
+    ``mode`` None (the default) leaves it to the planner settings
+    (:meth:`PlannerSettings.constraint_mode`): ``"penalty"`` for the paper's
+    configuration (``encoding`` 'axis', ``warm_start`` 'none', ``initialization``
+    'random'), so that it runs the paper's algorithm exactly, and
+    ``"feasibility"`` for every other one, or when ``epsilon`` or
+    ``threat_measure`` is given.
     """
 
     model_config = _STRICT
-    mode: Literal["penalty", "feasibility"] = "feasibility"
+    mode: Literal["penalty", "feasibility"] | None = Field(
+        default=None,
+        description="'penalty' (the paper's penalized cost Q) or 'feasibility' (Deb's rules); "
+        "None: 'penalty' for the paper's configuration (encoding 'axis', warm_start 'none', "
+        "initialization 'random'), 'feasibility' otherwise",
+    )
     epsilon: EpsilonSettings | None = Field(
         default=None, description="epsilon-level schedule (mode feasibility only)"
     )
@@ -354,14 +366,14 @@ class ConstraintSettings(BaseModel):
     def _epsilon_needs_feasibility(
         cls, v: EpsilonSettings | None, info: ValidationInfo
     ) -> EpsilonSettings | None:
-        if v is not None and info.data.get("mode") != "feasibility":
+        if v is not None and info.data.get("mode") == "penalty":
             raise ValueError("applies to mode 'feasibility' only")
         return v
 
     @field_validator("threat_measure")
     @classmethod
     def _measure_needs_feasibility(cls, v: str | None, info: ValidationInfo) -> str | None:
-        if v is not None and info.data.get("mode") != "feasibility":
+        if v is not None and info.data.get("mode") == "penalty":
             raise ValueError("applies to mode 'feasibility' only")
         return v
 
@@ -374,8 +386,9 @@ STALL_TOL = 1e-3
 class TerminationSettings(BaseModel):
     """When the optimizer stops before ``planner.iterations``: the stall rule.
 
-    The run stops when its best feasible cost improved by at most
-    ``stall_tol`` (relative) over the last ``stall_iterations`` iterations
+    The run stops when its best improved by at most ``stall_tol`` (relative)
+    over the last ``stall_iterations`` iterations: its cost once feasible, its
+    total violation while infeasible
     (:class:`planner_core.search.optimizers.termination.Stall`). ``stall``:
     True or False to ask for it or not; None (the default) leaves it to the
     pipeline: on for a warm-started run (the guide refinement, the axis
@@ -481,6 +494,28 @@ class PlannerSettings(BaseModel):
         "'geometric': every initial moth a smooth random route near the axis in the height "
         "band above the ground (planner_core.problem.initial)",
     )
+
+    @property
+    def papers_configuration(self) -> bool:
+        """The paper's pipeline: the axis encoding from the algorithm's own random start."""
+        return (
+            self.encoding == "axis"
+            and self.warm_start == "none"
+            and self.initialization == "random"
+        )
+
+    def constraint_mode(self) -> Literal["penalty", "feasibility"]:
+        """``constraints.mode``, or the default of this configuration (ConstraintSettings)."""
+        c = self.constraints
+        if c.mode is not None:
+            return c.mode
+        if c.epsilon is not None or c.threat_measure is not None:
+            return "feasibility"
+        return "penalty" if self.papers_configuration else "feasibility"
+
+    def resolved_constraints(self) -> ConstraintSettings:
+        """``constraints`` with its mode resolved (:meth:`constraint_mode`)."""
+        return self.constraints.model_copy(update={"mode": self.constraint_mode()})
 
     @field_validator("algorithm")
     @classmethod

@@ -21,9 +21,11 @@ at a time, so that UAVs are planned in parallel. Two pipelines, chosen by
   no route exists at its resolution (:class:`~planner_core.search.guide.NoGuide`),
   the UAV is planned as with ``"axis"`` and the route carries the guide's
   statement (``PlannedRoute.infeasibility``) unless it happens to be feasible
-  (that run stops at a stall too, unless ``planner.termination`` says otherwise);
-  when the guide's only fault is its length and the lower bound does not rule a
-  shorter route out (``NoGuide.route``), the refinement starts from it instead.
+  (that run stops at a stall too, unless ``planner.termination`` says otherwise:
+  while its best is infeasible, when the best's violation stops falling);
+  when the guide planner has a route that fails only the range or the ceiling
+  (``NoGuide.route``), the refinement starts from it instead: it may bring it
+  within the range, or else it is the plan that fails only that limit.
 - ``"axis"``: the paper's encoding and algorithm, every iteration (with
   ``planner.warm_start = "reference"``, the first moth is the reference
   planner's route, and the run stops at a stall like the refinement).
@@ -325,7 +327,7 @@ def _refined_route(
     enc = guide_encoding(up, guide, settings.waypoints)
     p = up.problem
     problem = RouteProblem(enc, p.terrain, p.threats, p.limits, p.weights, p.sight)
-    objective, _ = constraint_handling(problem, settings.constraints)
+    objective, _ = constraint_handling(problem, settings.resolved_constraints())
     zero = np.zeros(enc.n_var)
     low = lowest_profile(problem)
     seeds = zero[None] if low is None else np.stack([low, zero])
@@ -396,7 +398,7 @@ def plan_uav(
     params["population"] = population or settings.population
     params["iterations"] = iterations or settings.iterations
     measure = "chord" if settings.encoding == "guide" else "chord_depth"
-    objective, ranking = constraint_handling(up.problem, settings.constraints, measure)
+    objective, ranking = constraint_handling(up.problem, settings.resolved_constraints(), measure)
     optimizer = make_optimizer(name, ranking=ranking, **params)
     rng = uav_rng(seed, up.index)
 
@@ -413,7 +415,7 @@ def plan_uav(
         if isinstance(answer, NoGuide):
             proof = guide_statement(answer.constraint, answer.statement, answer.details)
             guide_info = {"found": False, "seconds": time.perf_counter() - t0, **proof}
-            if answer.route is not None:  # only too long: the refinement may shorten it
+            if answer.route is not None:  # fails one limit only: refined from there
                 stop = termination_for(uav_id, progress, deadline, settings, warm_started=True)
                 run = _refined_route(up, answer.route, settings, optimizer, rng, stop)
                 refinement = _refinement_info(run)
@@ -461,7 +463,7 @@ def plan_uav(
         refinement=refinement,
         infeasibility=infeasibility,
         extra={
-            "constraints": settings.constraints.mode,
+            "constraints": settings.constraint_mode(),
             "violation": float(result.violation),
         },
     )

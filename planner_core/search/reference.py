@@ -40,8 +40,6 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from scipy.optimize import linprog
-from scipy.sparse import coo_matrix
 
 from planner_core.errors import InputError
 from planner_core.model.terrain import Terrain
@@ -54,6 +52,7 @@ from planner_core.problem.objective import (
     feasibility_report,
 )
 from planner_core.problem.scenario import UavProblem
+from planner_core.search.lp import solve_lp
 from planner_core.search.visibility import RELATIVE_EPS, shortest_path_among_discs
 
 #: Edges per full turn of the polyline that follows the reference route's arcs.
@@ -279,17 +278,20 @@ def assign_altitudes(
         known = sign * (z_fixed[k + 1] * ((k + 1) == n - 1) - z_fixed[k] * (k == 0))
         rhs.append(slope - known)
         offset += n - 1
-    A = coo_matrix(
-        (np.concatenate(blocks_v), (np.concatenate(blocks_r), np.concatenate(blocks_c))),
-        shape=(offset, nv + 1),
-    ).tocsr()
     b = np.concatenate(rhs)
     lo_b = np.asarray(bounds, dtype=float).reshape(nv, 2)
     cost = np.ones(nv + 1)
     cost[slack_col] = 1e4 * max(n, 1)
-    var_bounds = [*(tuple(bd) for bd in lo_b), (0.0, None)]
-    sol = linprog(cost, A_ub=A, b_ub=b, bounds=var_bounds, method="highs")
-    if sol.status != 0:
+    sol = solve_lp(
+        cost,
+        np.concatenate(blocks_r),
+        np.concatenate(blocks_c),
+        np.concatenate(blocks_v),
+        b,
+        np.append(lo_b[:, 0], 0.0),
+        np.append(lo_b[:, 1], np.inf),
+    )
+    if not sol.optimal or sol.x is None:
         ground_v = terrain.elevation(xy[1:-1, 0], xy[1:-1, 1], out_of_map="clip")
         inner = np.clip(ground_v + limits.min_agl + margin, lo_b[:, 0], lo_b[:, 1])
         return np.concatenate([[z_start], inner, [z_goal]]), float("inf")

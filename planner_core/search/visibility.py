@@ -18,10 +18,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
 
 from planner_core.errors import InputError
+from planner_core.search.graph import shortest_path
 
 #: Default tolerance, as a fraction of the map's larger side, by which obstacles shrink.
 RELATIVE_EPS = 1e-9
@@ -339,7 +338,7 @@ def shortest_path_among_discs(
         e_sp += [span[free], -span[free]]
     rr, cc, ww = np.concatenate(rows), np.concatenate(cols), np.concatenate(wts)
     eq, ea0, esp = np.concatenate(e_q), np.concatenate(e_a0), np.concatenate(e_sp)
-    ww = np.maximum(ww, 1e-9)  # csgraph drops explicit zeros
+    ww = np.maximum(ww, 1e-9)  # no zero-length edges (as scipy's csgraph needed)
     # duplicate (row, col) pairs: keep the shortest (a sparse matrix would sum them)
     key = rr.astype(np.int64) * n_nodes + cc
     order = np.lexsort((ww, key))
@@ -347,13 +346,9 @@ def shortest_path_among_discs(
     first[1:] = key[order][1:] != key[order][:-1]
     order = order[first]
     key, ww, eq, ea0, esp = key[order], ww[order], eq[order], ea0[order], esp[order]
-    graph = csr_matrix((ww, (key // n_nodes, key % n_nodes)), shape=(n_nodes, n_nodes))
-    dist, pred = dijkstra(graph, directed=True, indices=0, return_predecessors=True)
-    if not np.isfinite(dist[1]):
+    walk = shortest_path(n_nodes, key, ww, 0, 1)
+    if walk is None:
         return None
-    walk = [1]
-    while walk[-1] != 0:
-        walk.append(int(pred[walk[-1]]))
-    nodes = np.array(walk[::-1])
+    nodes = np.array(walk)
     e = np.searchsorted(key, nodes[:-1].astype(np.int64) * n_nodes + nodes[1:])
     return result(xy[nodes], eq[e], ea0[e], esp[e])

@@ -108,8 +108,7 @@ def _range(up: UavProblem, route: np.ndarray, t0: float) -> NoGuide:
             f"{_km(allowed, n)}"
         )
         details["proof"] = "none"
-        return NoGuide("range", statement, details, time.perf_counter() - t0, route=route)
-    return NoGuide("range", statement, details, time.perf_counter() - t0)
+    return NoGuide("range", statement, details, time.perf_counter() - t0, route=route)
 
 
 def _top(t: Sphere | Cylinder | Zone, terrain_top: float = np.inf) -> float:
@@ -329,6 +328,7 @@ def diagnose(
                 statement,
                 {"needed_altitude_m": need, "max_altitude_m": ceiling},
                 time.perf_counter() - t0,
+                route=route2,
             )
     code = occupancy(world, lat, COMFORT)
     soft = (code & ~np.uint8(THREAT)) == 0

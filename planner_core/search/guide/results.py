@@ -32,9 +32,11 @@ class NoGuide:
     ``constraint`` is ``"range"``, ``"turn"``, ``"pitch"``, ``"ceiling"``,
     ``"terrain"``, ``"agl_band"``, ``"threat:<name>"`` or ``"map"``; ``statement`` one
     sentence with numbers a user can check; ``details`` those numbers by name.
-    ``route``: the shortest route found when its length is its only fault and the
-    lower bound does not rule a shorter one out (None otherwise): a start for the
-    refinement, which may bring it within the range.
+    ``route``: a route that meets every limit but the one named (None when there
+    is none): for ``"range"`` the shortest route found, for ``"ceiling"`` the
+    shortest way over found without the ceiling. The refinement starts from it:
+    it may bring it within the range when the lower bound does not rule that out;
+    otherwise it is the plan that fails only that limit, with the statement.
     """
 
     constraint: str

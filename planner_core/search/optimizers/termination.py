@@ -129,10 +129,15 @@ class TimeLimit(Termination):
 
 
 class Stall(Termination):
-    """Stop when a feasible best improved by at most ``tol`` (relative) in ``iterations``.
+    """Stop when the best improved by at most ``tol`` (relative) in ``iterations``.
 
-    After iteration ``l`` with best costs ``c_l`` (all feasible since ``l - K``):
-    stop if ``c_{l-K} - c_l <= tol * |c_{l-K}|``, ``K = iterations``.
+    "The best" in the order of Deb's rules: while it is infeasible, its total
+    violation ``v``; once feasible, its cost ``c``. After iteration ``l`` (the best
+    on the same side since ``l - K``, ``K = iterations``): stop if
+    ``c_{l-K} - c_l <= tol * |c_{l-K}|`` (feasible), or
+    ``v_{l-K} - v_l <= tol * v_{l-K}`` (infeasible: its violation has stopped
+    falling, so the run will not become feasible; its cost may rise meanwhile).
+    The window starts again when the best becomes feasible.
     """
 
     name = "stall"
@@ -145,22 +150,28 @@ class Stall(Termination):
         self.iterations = iterations
         self.tol = float(tol)
         self._best: list[float] = []
+        self._infeasible = False
 
     def __repr__(self) -> str:
         return f"Stall({self.iterations}, {self.tol})"
 
     def start(self) -> None:
         self._best.clear()
+        self._infeasible = False
 
     def done(self, progress: Progress) -> bool:
-        if progress.best_violation > 0:  # infeasible: its cost may rise as it improves
+        infeasible = progress.best_violation > 0
+        if infeasible != self._infeasible:  # the other side of Deb's order: a new window
             self._best.clear()
-            return False
-        self._best.append(float(progress.best_cost))
+            self._infeasible = infeasible
+        value = progress.best_violation if infeasible else progress.best_cost
+        self._best.append(float(value))
         if len(self._best) <= self.iterations:
             return False
         past = self._best[-1 - self.iterations]
         del self._best[0]  # keep the window only
+        if math.isinf(past):  # no finite violation yet (NaN routes): not a stall
+            return False
         return past - self._best[-1] <= self.tol * abs(past)
 
 
