@@ -142,9 +142,7 @@ def test_no_guide_falls_back_and_says_why() -> None:
     assert answer.constraint.startswith("threat:")
     route = plan_uav(sc, "uav1", 1)
     assert route.encoding == "axis" and route.method == "oltc_mfo"
-    assert not route.report.feasible and any(
-        v.startswith("threat") for v in route.report.violated
-    )
+    assert not route.report.feasible and any(v.startswith("threat") for v in route.report.violated)
     assert route.infeasibility is not None
     assert route.infeasibility["source"] == "guide"
     assert route.infeasibility["constraint"] == answer.constraint
