@@ -87,6 +87,21 @@ def test_spiral_move_is_update_then_clip(flame_no: int) -> None:
     assert np.isnan(got[0, 0, 0])  # NaN passes the clip, as through np.maximum/minimum
 
 
+def test_spiral_move_signed_zeros_at_zero_bounds() -> None:
+    """A moth at -0.0 against a bound of 0.0 (or +0.0 against -0.0) ends at the bound."""
+    runs, n, n_var = 2, 3, 4
+    lb = np.array([0.0, -0.0, -1.0, 0.0])
+    ub = np.array([1.0, 0.0, -0.0, 0.0])
+    for moth, flame in ((-0.0, -0.0), (0.0, 0.0), (-0.0, 0.0), (0.0, -0.0)):
+        pool = np.empty((runs, 2 * n, n_var))
+        pool[:, :n], pool[:, n:] = moth, flame
+        factor = np.zeros((runs, 1, n, n_var))  # d = |F - M|*0 + F = F (with F's sign)
+        want = spiral_update(pool[:, :n], pool[:, n:], n, factor[:, 0])
+        clip_to_bounds(want, np.tile(lb, (runs, n, 1)), np.tile(ub, (runs, n, 1)))
+        spiral_move(pool, n, n, factor, 0, lb, ub)
+        np.testing.assert_array_equal(bits(pool[:, :n]), bits(want))
+
+
 def _numpy_merge(s: MothFlameState) -> None:
     s.merge()
     s.offer(s.flames[:, 0], s.flame_cost[:, 0], s.flame_violation[:, 0])

@@ -78,8 +78,9 @@ def _spiral_move_py(
     ``[n, 2n)`` (``MothFlameState.pool``); ``factors`` (R, K, n, n_var) is the
     block of spiral factors. Moth i goes to ``|F_i - M_i|*factor_i + F_c``
     (``c = min(i, flame_no - 1)``), then ``maximum(., lb)`` and ``minimum(., ub)``
-    (``lb``, ``ub`` shape (n_var,)); NaN stays NaN, as through numpy's ``maximum``
-    and ``minimum``.
+    (``lb``, ``ub`` shape (n_var,)); NaN stays NaN, and a moth equal to a bound
+    becomes the bound (``-0.0`` clipped at ``0.0`` is ``0.0``), as numpy's
+    ``maximum`` and ``minimum`` return their second operand on a tie.
     """
     runs, _, n_var = pool.shape
     for q in range(runs):
@@ -90,8 +91,14 @@ def _spiral_move_py(
                 d = abs(d)
                 d *= factors[q, k, i, j]
                 d += pool[q, c, j]
-                d = lb[j] if d < lb[j] else d
-                d = ub[j] if d > ub[j] else d
+                # np.maximum(d, lb) then np.minimum(d, ub): NaN stays, and on a tie
+                # (only +0.0 against -0.0 can tell) the bound is the result
+                lo = lb[j]
+                if not d > lo and d == d:
+                    d = lo
+                hi = ub[j]
+                if not d < hi and d == d:
+                    d = hi
                 pool[q, i, j] = d
 
 
