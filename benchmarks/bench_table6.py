@@ -2,6 +2,7 @@
 
     python benchmarks/bench_table6.py [--runs 20] [--iterations 1000] [--skip-process]
     python benchmarks/bench_table6.py --check-doc DIR [--write-doc]
+    python benchmarks/bench_table6.py --baseline OTHER_CHECKOUT [--repeats 3]
 
 1. For every (algorithm, function) of the table (3 x 10), in one process and
    interleaved: the R runs as one batch (``Optimizer.minimize_batch``, what the
@@ -15,6 +16,13 @@
 The machine's load average is printed: on a shared machine the wall times move
 with it, the CPU times much less.
 
+``--baseline OTHER`` runs the full default command (``python -m planner_core bench``,
+two workers on two cores) of this checkout and of another one (``git archive main |
+tar -x -C /tmp/base``), interleaved, ``--repeats`` times each, after one warm-up run
+of each (numba's cache); it prints every run's wall and CPU seconds and the load
+average, the ratios of the medians, and checks every run's output against the
+committed table (as ``--check-doc``).
+
 ``--check-doc DIR`` compares the output of a full ``uavplan bench --out-dir DIR``
 with the committed table: ``DIR/bench.csv`` must be byte for byte
 ``docs/bench-table6.csv`` and the results table of ``DIR/bench.md`` byte for byte
@@ -27,6 +35,7 @@ from __future__ import annotations
 import argparse
 import os
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -71,13 +80,24 @@ def compare(runs: int, iterations: int) -> tuple[float, float, int]:
     return batch_cpu, single_cpu, compared
 
 
-def bench_process(workers: int, runs: int, iterations: int) -> tuple[float, float]:
-    """Wall and CPU seconds of ``python -m planner_core bench`` (cwd outside the checkout)."""
+def bench_process(
+    workers: int | None,
+    runs: int,
+    iterations: int,
+    checkout: Path = REPO,
+    out_dir: Path | None = None,
+) -> tuple[float, float]:
+    """Wall and CPU seconds of ``python -m planner_core bench`` (cwd outside the checkout).
+
+    ``workers`` None: the command's default (one per core); ``out_dir`` keeps the output.
+    """
     with tempfile.TemporaryDirectory() as tmp:
+        out = str(out_dir) if out_dir is not None else tmp
         cmd = [sys.executable, "-m", "planner_core", "bench", "--runs", str(runs),
-               "--iterations", str(iterations), "--workers", str(workers), "--no-progress",
-               "--out-dir", tmp]  # fmt: skip
-        env = {**os.environ, "PYTHONPATH": str(REPO)}
+               "--iterations", str(iterations), "--no-progress", "--out-dir", out]  # fmt: skip
+        if workers is not None:
+            cmd += ["--workers", str(workers)]
+        env = {**os.environ, "PYTHONPATH": str(checkout)}
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         subprocess.run(cmd, env=env, cwd=tmp, check=True, capture_output=True)
@@ -85,6 +105,35 @@ def bench_process(workers: int, runs: int, iterations: int) -> tuple[float, floa
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     return wall, cpu
+
+
+def compare_with(baseline: Path, repeats: int) -> None:
+    """The full default bench of this checkout and of ``baseline``, interleaved."""
+    variants = {"this": REPO, "baseline": baseline.resolve()}
+    rows: dict[str, list[tuple[float, float]]] = {name: [] for name in variants}
+    with tempfile.TemporaryDirectory() as tmp:
+        for checkout in variants.values():  # warm numba's cache of each
+            bench_process(None, 1, 2, checkout)
+        for i in range(repeats):
+            for name, checkout in variants.items():
+                out = Path(tmp) / f"{name}{i}"
+                wall, cpu = bench_process(None, 20, 1000, checkout, out)
+                rows[name].append((wall, cpu))
+                same_table = results_table((out / "bench.md").read_text()) == results_table(
+                    DOC_MD.read_text()
+                )
+                same_csv = (out / "bench.csv").read_bytes() == DOC_CSV.read_bytes()
+                print(
+                    f"{name:8s} run {i + 1}: wall {wall:5.1f} s, CPU {cpu:5.1f} s, load average "
+                    f"{os.getloadavg()[0]:.1f}; table identical: {same_table}; "
+                    f"csv identical: {same_csv}",
+                    flush=True,
+                )
+    for k, key in enumerate(("wall", "CPU")):
+        this = statistics.median(r[k] for r in rows["this"])
+        base = statistics.median(r[k] for r in rows["baseline"])
+        print(f"median {key}: this {this:.1f} s, baseline {base:.1f} s, baseline / this "
+              f"{base / this:.2f}x")  # fmt: skip
 
 
 DOC_MD = REPO / "docs" / "bench-table6.md"
@@ -124,9 +173,14 @@ def main() -> None:
     ap.add_argument("--skip-process", action="store_true")
     ap.add_argument("--check-doc", type=Path, metavar="DIR", help="a full bench's --out-dir")
     ap.add_argument("--write-doc", action="store_true", help="with --check-doc: copy, not compare")
+    ap.add_argument("--baseline", type=Path, help="another checkout: full benches, interleaved")
+    ap.add_argument("--repeats", type=int, default=3, help="with --baseline (default 3)")
     args = ap.parse_args()
     if args.check_doc is not None:
         check_doc(args.check_doc, args.write_doc)
+        return
+    if args.baseline is not None:
+        compare_with(args.baseline, args.repeats)
         return
     print(f"load average before: {os.getloadavg()}")
     batch_cpu, single_cpu, n = compare(args.runs, args.iterations)
