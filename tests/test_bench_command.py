@@ -169,3 +169,41 @@ def test_batched_runs_equal_runs_one_at_a_time() -> None:
         assert (o.cost, o.reached, o.evaluations) == (alone.cost, alone.reached, alone.evaluations)
     with pytest.raises(ValueError, match="one algorithm on one function"):
         bench.run_batch([tasks[0], tasks[3]])
+
+
+def test_batches_go_out_largest_first_and_come_back_in_order() -> None:
+    """With two workers the batches are handed out by estimated size (the trigonometric
+    functions and the variants first), and the outcomes still come back in task order,
+    equal to one worker's."""
+    tasks = [
+        bench.Task(a, f, r, 1, 8, 12, 5)
+        for f in ("schwefel_2_21", "shifted_penalized_2", "rastrigin")
+        for a in ALGORITHMS
+        for r in range(2)
+    ]
+    groups = sorted(bench.batches(tasks), key=bench.batch_weight, reverse=True)
+    assert [(g[0].function, g[0].algorithm) for g in groups[:2]] == [
+        ("shifted_penalized_2", "oltc_mfo"),
+        ("rastrigin", "oltc_mfo"),
+    ]
+    assert groups[-1][0].function == "schwefel_2_21" and groups[-1][0].algorithm == "mfo"
+    one = bench.run_all(tasks, workers=1, progress=False)
+    two = bench.run_all(tasks, workers=2, progress=False)
+    assert [o.task for o in two] == tasks
+    assert [(o.cost, o.reached, o.evaluations) for o in two] == [
+        (o.cost, o.reached, o.evaluations) for o in one
+    ]
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_run_tasks_runs_meanwhile_once(workers: int) -> None:
+    from planner_core.evaluation.runner import run_tasks
+
+    calls: list[int] = []
+    assert run_tasks(abs, [-3, 2, -1, 0], workers, meanwhile=lambda: calls.append(1)) == [
+        3,
+        2,
+        1,
+        0,
+    ]
+    assert calls == [1]

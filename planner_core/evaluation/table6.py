@@ -33,11 +33,14 @@ from pathlib import Path
 
 import numpy as np
 
-from planner_core.evaluation.functions import (
-    get_function,
-)
+from planner_core.evaluation.functions import FUNCTION_NAMES, get_function
 from planner_core.evaluation.runner import Progress, progress_bar, run_tasks
-from planner_core.search.optimizers import REFERENCE_ALGORITHM, algorithm_label, make_optimizer
+from planner_core.search.optimizers import (
+    ALGORITHMS,
+    REFERENCE_ALGORITHM,
+    algorithm_label,
+    make_optimizer,
+)
 
 #: Algorithm against which the p-values are computed.
 REFERENCE = REFERENCE_ALGORITHM
@@ -174,13 +177,17 @@ def batch_weight(group: Sequence[Task]) -> float:
     return size * function * ALGORITHM_WEIGHT.get(t.algorithm, 1.2)
 
 
-def load_kernels(groups: Sequence[Sequence[Task]]) -> None:
+def load_kernels(groups: Sequence[Sequence[Task]] | None = None) -> None:
     """Load (or compile) every compiled kernel the batches use, in this process.
 
-    Two runs of two iterations of every algorithm on every function: the worker
+    Two runs of two iterations of every algorithm on every function of ``groups``
+    (None: all of them, at the paper's population and dimension): the worker
     processes forked afterwards find the kernels loaded, instead of each loading
     them (or, on a fresh cache, each compiling them at the same time).
+    ``scripts/bootstrap`` calls it once after installing.
     """
+    if groups is None:
+        groups = [[Task(a, f, 0, 0, 30, 2, 30)] for f in FUNCTION_NAMES for a in ALGORITHMS]
     done: set[tuple[str, str, int, int]] = set()
     for group in groups:
         t = group[0]
