@@ -82,6 +82,9 @@ def main() -> None:
     real_dumps = json.dumps
     cli_plan.json.dumps = timer("write", real_dumps)  # type: ignore[attr-defined]
     sys.argv = ["uavplan", "plan", mission, "-o", out, "--no-progress", "--workers", "1"]
+    at_once: list[int] = []  # main() ends the process at once: this report first
+    exit_at_once = cli_main._exit_at_once
+    cli_main._exit_at_once = at_once.append  # type: ignore[assignment]
     code = cli_main.main()  # as the process's own command (as `uavplan` calls it)
     json.dumps = real_dumps
     report = {
@@ -92,6 +95,8 @@ def main() -> None:
         "cpu_before_main": _T0_CPU,
     }
     sys.stdout.write("PHASES " + real_dumps(report) + "\n")
+    if at_once:
+        exit_at_once(at_once[0])
 
 
 if __name__ == "__main__":
