@@ -19,12 +19,11 @@ import contextlib
 import os
 import shutil
 import signal
-import socket
 import subprocess
 import sys
 import time
 import uuid
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -33,37 +32,10 @@ import httpx
 from redis import Redis
 from redis.exceptions import RedisError
 
+from tests.processes import free_port, poll, stop
+
 MASTER = "uavplan"
 KEY = "sentinel-test-key-5d2c1a7e9b"
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def poll(check: Callable[[], Any], timeout: float, what: str, every: float = 0.1) -> Any:
-    """``check()`` until it is truthy; a :class:`TimeoutError` naming ``what`` after ``timeout``."""
-    deadline = time.monotonic() + timeout
-    while True:
-        value = check()
-        if value:
-            return value
-        if time.monotonic() > deadline:
-            raise TimeoutError(f"timed out after {timeout} s waiting for {what}")
-        time.sleep(every)
-
-
-def stop(proc: subprocess.Popen[bytes], grace: float = 8.0) -> None:
-    if proc.poll() is not None:
-        return
-    proc.send_signal(signal.SIGTERM)
-    try:
-        proc.wait(timeout=grace)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait(timeout=5)
 
 
 def _redis(port: int) -> Redis:

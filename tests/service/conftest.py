@@ -16,12 +16,10 @@ import json
 import os
 import shutil
 import signal
-import socket
 import subprocess
 import sys
-import time
 import uuid
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import SimpleNamespace
@@ -33,6 +31,7 @@ from redis import Redis
 from redis.exceptions import RedisError
 
 from planner_core.model.mission import STALL_ITERATIONS
+from tests.processes import free_port, redis_answers, stop, wait_until
 
 #: The default stall window: longer runs are stopped early by a guide-seeded refinement.
 
@@ -59,47 +58,11 @@ LIMITS = {
 }
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def wait_until(check: Callable[[], Any], timeout: float, what: str, every: float = 0.05) -> Any:
-    """Poll ``check()`` until it returns something truthy; fail the test after ``timeout``."""
-    deadline = time.monotonic() + timeout
-    while True:
-        value = check()
-        if value:
-            return value
-        if time.monotonic() > deadline:
-            pytest.fail(f"timed out after {timeout} s waiting for {what}")
-        time.sleep(every)
-
-
-def _answers(url: str) -> bool:
-    try:
-        return bool(Redis.from_url(url, socket_connect_timeout=1).ping())
-    except (RedisError, OSError, ValueError):
-        return False
-
-
-def _stop(proc: subprocess.Popen[bytes], grace: float = 5.0) -> None:
-    if proc.poll() is not None:
-        return
-    proc.send_signal(signal.SIGTERM)
-    try:
-        proc.wait(timeout=grace)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait(timeout=5)
-
-
 @pytest.fixture(scope="session")
 def redis_url(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     url = os.environ.get("UAVPLAN_TEST_REDIS_URL", "")
     proc = None
-    if not url or not _answers(url):
+    if not url or not redis_answers(url):
         exe = shutil.which("redis-server")
         if exe is None:
             pytest.skip("redis-server is not installed and UAVPLAN_TEST_REDIS_URL does not answer")
@@ -112,7 +75,7 @@ def redis_url(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
             stdout=log, stderr=subprocess.STDOUT,
         )  # fmt: skip
         url = f"redis://127.0.0.1:{port}/0"
-        wait_until(lambda: proc.poll() is not None or _answers(url), 10, "redis-server")
+        wait_until(lambda: proc.poll() is not None or redis_answers(url), 10, "redis-server")
         if proc.poll() is not None:
             pytest.fail(f"redis-server exited: {(folder / 'redis.log').read_text()}")
     r = Redis.from_url(url)
@@ -124,7 +87,7 @@ def redis_url(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
             r.flushdb()
         r.close()
         if proc is not None:
-            _stop(proc)
+            stop(proc, grace=5.0)
 
 
 @dataclass
@@ -233,7 +196,7 @@ def stack(redis_url: str, tmp_path_factory: pytest.TempPathFactory) -> Iterator[
             if proc.poll() is None:
                 proc.send_signal(signal.SIGTERM)
         for proc in procs.values():
-            _stop(proc)
+            stop(proc, grace=5.0)
 
 
 # -- missions ------------------------------------------------------------------------------

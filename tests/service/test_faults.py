@@ -27,12 +27,11 @@ import json
 import os
 import shutil
 import signal
-import socket
 import subprocess
 import sys
 import time
 import uuid
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -44,6 +43,8 @@ from rq.job import Job
 from rq.serializers import JSONSerializer
 
 from planner_core.model.mission import STALL_ITERATIONS
+from tests.processes import free_port, redis_answers, wait_until
+from tests.processes import stop as stop_process
 
 #: The default stall window: longer runs are stopped early by a guide-seeded refinement.
 
@@ -66,41 +67,6 @@ RECOVERY = {
 #: the next registry cleanup <= 5 s later, then the job runs again (a few seconds),
 #: then coordination. 40 s leaves a wide margin for a loaded 2-core machine.
 RECOVERY_BOUND_S = 40.0
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def wait_until(check: Callable[[], Any], timeout: float, what: str, every: float = 0.1) -> Any:
-    deadline = time.monotonic() + timeout
-    while True:
-        value = check()
-        if value:
-            return value
-        if time.monotonic() > deadline:
-            pytest.fail(f"timed out after {timeout} s waiting for {what}")
-        time.sleep(every)
-
-
-def _answers(url: str) -> bool:
-    try:
-        return bool(Redis.from_url(url, socket_connect_timeout=1).ping())
-    except (RedisError, OSError):
-        return False
-
-
-def _stop(proc: subprocess.Popen[bytes], grace: float = 8.0) -> None:
-    if proc.poll() is not None:
-        return
-    proc.send_signal(signal.SIGTERM)
-    try:
-        proc.wait(timeout=grace)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait(timeout=5)
 
 
 def children(pid: int) -> list[int]:
@@ -142,7 +108,7 @@ class RestartableRedis:
                 stdout=log, stderr=subprocess.STDOUT,
             )  # fmt: skip
         proc = self.proc
-        wait_until(lambda: proc.poll() is not None or _answers(self.url), 15, "redis-server")
+        wait_until(lambda: proc.poll() is not None or redis_answers(self.url), 15, "redis-server")
         if proc.poll() is not None:
             pytest.fail(f"redis-server exited: {self.log()}")
 
@@ -153,7 +119,7 @@ class RestartableRedis:
 
     def stop(self) -> None:
         if self.proc is not None:
-            _stop(self.proc)
+            stop_process(self.proc)
 
     def log(self) -> str:
         return "\n".join(p.read_text(errors="replace") for p in sorted(self.folder.glob("*.log")))
@@ -269,7 +235,7 @@ class FaultStack:
             if proc.poll() is None:
                 proc.send_signal(signal.SIGTERM)
         for proc in self.procs.values():
-            _stop(proc)
+            stop_process(proc)
 
 
 @pytest.fixture(scope="module")

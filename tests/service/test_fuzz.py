@@ -21,7 +21,6 @@ import json
 import os
 import re
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -37,6 +36,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from service.auth import owner_of
+from tests.processes import free_port
 
 pytestmark = [pytest.mark.service, pytest.mark.slow]
 
@@ -50,12 +50,6 @@ EXAMPLES_PER_OPERATION = 30
 #: keeps generating, so it always runs to this cap). 25 s gave only 722 requests on a loaded
 #: 2-core machine; 60 s leaves room for MIN_REQUESTS under load.
 MAX_TIME_S = 60
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 @dataclass

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import shutil
 import signal
-import socket
 import subprocess
 import time
 from collections.abc import Iterator
@@ -36,17 +35,12 @@ from redis.exceptions import BusyLoadingError, RedisError
 from jobs.settings import Settings
 from service.app import create_app
 from service.examples import EXAMPLE_MISSION
+from tests.processes import free_port
 
 pytestmark = pytest.mark.service
 
 KEY = "redis-states-test-key-0c41"
 HEADERS = {"X-API-Key": KEY}
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 class RedisServer:
