@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import math
 from pathlib import Path
 
 import pytest
 
 from planner_core.cli.main import main
-from planner_core.evaluation.paper import bar_table, q_floor, summarize_paper
+from planner_core.evaluation.paper import bar_table, paired_p, q_floor, summarize_paper
 from planner_core.evaluation.quality import Outcome
+from planner_core.evaluation.table6 import ranksum_p, signed_rank_p
 from planner_core.model.mission import load_mission
 from planner_core.problem.scenario import build_scenario
 
@@ -52,9 +54,14 @@ def test_summary_and_bar_by_hand() -> None:
     # every OLTC-MFO Q below every baseline's: the smallest two-sided p for 3 v 3
     assert mfo.p_q == pytest.approx(0.0495, abs=1e-4)
     assert tcsa.p_length == pytest.approx(0.0495, abs=1e-4)
+    # paired by seed: OLTC-MFO lower in all 3 pairs, exact two-sided p = 2 * (1/2)**3
+    assert mfo.p_q_paired == pytest.approx(0.25) and oltc.p_q_paired is None
     assert oltc.meets_bar  # 3/3 >= 18/20 of 3 and ratio 1.01 <= 1.05
     text = bar_table([mfo, tcsa, oltc])
-    assert "| feasibility | geometric | 3/3 | 1.0100 | 0.0495 | 0.0495 | yes | **yes** |" in text
+    assert (
+        "| feasibility | geometric | 3/3 | 1.0100 | 0.0495 | 0.0495 | 0.25 | 0.25 | yes "
+        "| **yes** | no |"
+    ) in text
     # the warm start's gain over its seed: 1 - 11/22 = 50 %, 11 of the 22 - 0 gap closed
     seeded = [
         dataclasses.replace(o, warm_start="reference", initialization="random", seed_q=22.0)
@@ -63,6 +70,29 @@ def test_summary_and_bar_by_hand() -> None:
     ]
     row = summarize_paper(seeded, 100.0, ["feasibility"], ["reference"], ["oltc_mfo"], 0.0)[0]
     assert row.median_q_gain == pytest.approx(50.0) and row.median_gain_share == pytest.approx(50.0)
+
+
+def test_signed_rank_p_by_hand() -> None:
+    # differences -1..-5: W+ = 0, P(W+ = 0) = 1/32, two-sided 2/32
+    assert signed_rank_p([1, 2, 3, 4, 5], [2, 4, 6, 8, 10]) == pytest.approx(0.0625)
+    # differences -1, -2, -3, -4, +5: W+ = 5; 10 of the 32 sign patterns have W+ <= 5
+    assert signed_rank_p([1, 2, 3, 4, 10], [2, 4, 6, 8, 5]) == pytest.approx(20 / 32)
+    assert signed_rank_p([1.0, 2.0], [1.0, 2.0]) == 1.0
+    assert math.isnan(signed_rank_p([1.0], [1.0, 2.0]))
+
+
+def test_paired_p_pairs_by_seed_and_can_differ_from_rank_sum() -> None:
+    # Starts that differ much more than the algorithms do (the geometric start's case):
+    # OLTC-MFO lower by 1 in every pair, the samples overlap almost entirely.
+    starts = [100.0, 300.0, 200.0, 500.0, 400.0, 700.0, 600.0, 800.0]
+    oltc = [outcome("oltc_mfo", s, 100.0, q - 1.0, True) for s, q in enumerate(starts)]
+    mfo = [outcome("mfo", s, 100.0, q, True) for s, q in enumerate(starts)]
+    # the pairing is by seed, not by position in the list
+    assert paired_p(oltc, list(reversed(mfo))) == pytest.approx(2 / 2**8)
+    assert ranksum_p([o.q for o in oltc], [o.q for o in mfo]) > 0.5
+    # a seed that only one side has is left out
+    assert paired_p(oltc[:3], mfo) == pytest.approx(2 / 2**3)
+    assert math.isnan(paired_p(oltc[:2], mfo[2:]))
 
 
 def test_q_floor_is_a_lower_bound_of_q() -> None:

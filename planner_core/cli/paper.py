@@ -18,7 +18,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from planner_core.cli.options import at_least, choose
-from planner_core.errors import InputError
+from planner_core.errors import InputError, OptimizerError
 from planner_core.evaluation.paper import (
     BAR_FEASIBLE,
     BAR_P,
@@ -42,7 +42,7 @@ from planner_core.evaluation.quality import (
 )
 from planner_core.evaluation.runner import machine_description, progress_bar
 from planner_core.model.mission import load_mission
-from planner_core.search.optimizers import ALGORITHMS
+from planner_core.search.optimizers import ALGORITHMS, REFERENCE_ALGORITHM, make_optimizer
 
 QUICK_SEEDS = 3
 QUICK_ITERATIONS = 60
@@ -84,6 +84,48 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help=f"CI-sized: {QUICK_SEEDS} seeds of {QUICK_ITERATIONS} iterations",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--oltc-param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="an OLTC-MFO parameter (planner.params) for OLTC-MFO's runs only, e.g. "
+        "chaos_weight_min=1e-4; repeatable",
+    )
+
+
+def _value(text: str) -> float | int | bool:
+    """A parameter value: true/false, an integer, or a real number."""
+    if text.lower() in ("true", "false"):
+        return text.lower() == "true"
+    try:
+        return int(text)
+    except ValueError:
+        return float(text)
+
+
+def oltc_params(items: list[str]) -> dict[str, float | int | bool]:
+    """``NAME=VALUE`` items as OLTC-MFO's parameters, checked by building the optimizer.
+
+    Raises
+    ------
+    InputError
+        ``--oltc-param`` for a malformed item, an unknown name or a bad value.
+    """
+    params: dict[str, float | int | bool] = {}
+    for item in items:
+        name, sep, text = item.partition("=")
+        if not sep or not name.strip():
+            raise InputError("--oltc-param", f"expected NAME=VALUE, got {item!r}")
+        try:
+            params[name.strip()] = _value(text.strip())
+        except ValueError:
+            raise InputError("--oltc-param", f"{name.strip()}: not a number: {text!r}") from None
+    try:
+        make_optimizer(REFERENCE_ALGORITHM, **params)
+    except OptimizerError as exc:
+        raise InputError("--oltc-param", str(exc)) from None
+    return params
 
 
 def run(args: argparse.Namespace) -> int:
@@ -101,6 +143,7 @@ def run(args: argparse.Namespace) -> int:
     algorithms = choose("--algorithms", args.algorithms, ALGORITHMS, "algorithm")
     handlings = choose("--handlings", args.handlings, list(HANDLINGS))
     starts = choose("--starts", args.starts, list(STARTS))
+    extra = oltc_params(args.oltc_param)
     mission = load_mission(args.mission)
     ids = [u.id for u in mission.uavs]
     uav = args.uav or ids[0]
@@ -112,7 +155,7 @@ def run(args: argparse.Namespace) -> int:
     wall = time.perf_counter()
     ref = case_reference(case)
     seed_list = list(range(args.first_seed, args.first_seed + seeds))
-    tasks = paper_tasks(case, handlings, starts, algorithms, seed_list, iterations)
+    tasks = paper_tasks(case, handlings, starts, algorithms, seed_list, iterations, extra)
     with progress_bar(len(tasks), "paper", "plan", not args.no_progress) as bar:
         outcomes = run_all(tasks, args.workers, bar)
     wall = time.perf_counter() - wall
@@ -126,6 +169,7 @@ def run(args: argparse.Namespace) -> int:
         + f" --algorithms {','.join(algorithms)} --handlings {','.join(handlings)}"
         + f" --starts {','.join(starts)} --workers {args.workers}"
         + f" --out-dir {args.out_dir} --stem {args.stem}"
+        + "".join(f" --oltc-param {k}={v}" for k, v in extra.items())
     )
     budget = f"{iterations} iterations" if iterations is not None else "the mission's iterations"
     planner = mission.planner
@@ -138,7 +182,14 @@ def run(args: argparse.Namespace) -> int:
         f"- Settings: {seeds} seeds per row; {budget} (mission: population "
         f"{planner.population}, {planner.iterations} iterations, {planner.waypoints} "
         f"waypoints); {args.workers} worker(s); wall time {wall:.1f} s\n"
-        f"- Floor of Q (2 x bound + 2 x segments x min_agl_m): {floor:.6g}\n"
+        + (
+            "- OLTC-MFO's own parameters: "
+            + ", ".join(f"`{k}` = {v}" for k, v in extra.items())
+            + " (the baselines run with their defaults)\n"
+            if extra
+            else ""
+        )
+        + f"- Floor of Q (2 x bound + 2 x segments x min_agl_m): {floor:.6g}\n"
         f"- Lower bound (horizontal): {ref.bound / 1000:.3f} km; straight line "
         f"{ref.straight / 1000:.3f} km; reference route {ref.reference_length / 1000:.3f} km\n"
         f"- The paper's Table 8 (its own terrain, not published): {paper}\n\n"
@@ -159,7 +210,11 @@ def run(args: argparse.Namespace) -> int:
         "- *Feasible*: the feasibility report's verdict. *Ratio*: horizontal length over the "
         "lower bound. *Q*: eq. 8 with the count penalty and the mission's weights, the same "
         "yardstick whatever the handling. *p Q*, *p length*: two-sided Wilcoxon rank-sum "
-        "p-values of OLTC-MFO against the row's algorithm, same handling and start. *Q below "
+        "p-values of OLTC-MFO against the row's algorithm, same handling and start; *p Q "
+        "paired*: the two-sided Wilcoxon signed-rank p-value on Q with run s of OLTC-MFO and "
+        "run s of the row's algorithm as a pair (with the geometric start, run s of every "
+        "algorithm starts from the same population: the pairs differ only by the "
+        "algorithm; *Met, paired* is the bar with these p-values). *Q below "
         "seed*: how much the refinement lowered Q below the warm start's seed (median, %); "
         "*gap to floor closed*: that gain as a share of the seed's Q minus the floor of Q "
         "(what any refinement could gain at most).\n\n"

@@ -29,7 +29,7 @@ from planner_core.evaluation.quality import (
     Outcome,
     Task,
 )
-from planner_core.evaluation.table6 import ranksum_p
+from planner_core.evaluation.table6 import ranksum_p, signed_rank_p
 from planner_core.problem.objective import RouteProblem
 from planner_core.search.optimizers import ALGORITHMS, REFERENCE_ALGORITHM, algorithm_label
 
@@ -54,16 +54,33 @@ def paper_tasks(
     algorithms: Sequence[str],
     seeds: Sequence[int],
     iterations: int | None = None,
+    oltc_params: dict[str, float | int | bool] | None = None,
 ) -> list[Task]:
-    """One task per handling, start, algorithm and seed, in that order."""
+    """One task per handling, start, algorithm and seed, in that order.
+
+    ``oltc_params`` are added to OLTC-MFO's ``planner.params`` (its options the
+    baselines do not have, e.g. ``chaos_weight_min``).
+    """
+    extra = tuple(sorted((oltc_params or {}).items()))
     tasks = []
     for h in handlings:
         for st in starts:
             warm, init = STARTS[st]
             for a in algorithms:
+                params = extra if a == REFERENCE_ALGORITHM else ()
                 for s in seeds:
                     tasks.append(
-                        Task(case, a, s, warm, iterations, None, handling=h, initialization=init)
+                        Task(
+                            case,
+                            a,
+                            s,
+                            warm,
+                            iterations,
+                            None,
+                            handling=h,
+                            initialization=init,
+                            params=params,
+                        )
                     )
     return tasks
 
@@ -94,6 +111,7 @@ class PaperRow:
     median_seconds: float
     p_q: float | None
     p_length: float | None
+    p_q_paired: float | None  # signed-rank on Q, OLTC-MFO's run and this one paired by seed
     median_q_gain: float  # % below the warm start's seed (NaN without one)
     median_gain_share: float  # % of the seed's gap to the floor of Q closed (NaN without seed)
 
@@ -116,6 +134,23 @@ def q_floor(problem: RouteProblem, bound: float) -> float:
 
 def _median(values: np.ndarray) -> float:
     return math.nan if np.all(np.isnan(values)) else float(np.nanmedian(values))
+
+
+def paired_p(reference: Sequence[Outcome], runs: Sequence[Outcome]) -> float:
+    """Signed-rank p on Q of the runs of the two algorithms that share a seed.
+
+    With the geometric start (and, for MFO against OLTC-MFO, the random one)
+    run ``s`` of every algorithm starts from the same initial population, so the
+    pairs share their start: this test asks whether, from the same start,
+    OLTC-MFO ends lower, without the spread between starts that the rank-sum
+    test counts as noise. NaN when no seed is shared.
+    """
+    mine = {o.seed: o.q for o in reference}
+    theirs = {o.seed: o.q for o in runs}
+    seeds = sorted(mine.keys() & theirs.keys())
+    if not seeds:
+        return math.nan
+    return signed_rank_p([mine[s] for s in seeds], [theirs[s] for s in seeds])
 
 
 def summarize_paper(
@@ -143,10 +178,11 @@ def summarize_paper(
                 q = np.array([o.q for o in runs])
                 gain = np.array([100.0 * (1.0 - o.q / o.seed_q) for o in runs])
                 share = np.array([100.0 * (o.seed_q - o.q) / (o.seed_q - floor) for o in runs])
-                p_q = p_len = None
+                p_q = p_len = p_pair = None
                 if ref is not None and a != REFERENCE_ALGORITHM:
                     p_q = ranksum_p([o.q for o in ref], q)
                     p_len = ranksum_p([o.horizontal_length for o in ref], length)
+                    p_pair = paired_p(ref, runs)
                 rows.append(
                     PaperRow(
                         handling=h,
@@ -163,6 +199,7 @@ def summarize_paper(
                         median_seconds=float(np.median([o.seconds for o in runs])),
                         p_q=p_q,
                         p_length=p_len,
+                        p_q_paired=p_pair,
                         median_q_gain=_median(gain),
                         median_gain_share=_median(share),
                     )
@@ -181,9 +218,9 @@ def paper_table(rows: Sequence[PaperRow]) -> str:
     """The rows as a Markdown table."""
     lines = [
         "| Handling | Start | Algorithm | Feasible | Median km | Ratio median (min to max) "
-        "| Median Q | Median height cost km | p Q | p length | Q below seed % "
+        "| Median Q | Median height cost km | p Q | p length | p Q paired | Q below seed % "
         "| Gap to floor closed % | s/run |",
-        "|" + "---|" * 13,
+        "|" + "---|" * 14,
     ]
     for r in rows:
         gain = " | ".join(
@@ -194,37 +231,51 @@ def paper_table(rows: Sequence[PaperRow]) -> str:
             f"| {r.median_length / 1000:.1f} "
             f"| {r.median_ratio:.4f} ({r.min_ratio:.4f} to {r.max_ratio:.4f}) "
             f"| {r.median_q:.6g} | {r.median_height_cost / 1000:.2f} | {_p(r.p_q)} "
-            f"| {_p(r.p_length)} | {gain} | {r.median_seconds:.2f} |"
+            f"| {_p(r.p_length)} | {_p(r.p_q_paired)} | {gain} | {r.median_seconds:.2f} |"
         )
     return "\n".join(lines) + "\n"
 
 
 def bar_table(rows: Sequence[PaperRow]) -> str:
-    """OLTC-MFO against the issue's bar, per handling and start."""
+    """OLTC-MFO against the issue's bar, per handling and start.
+
+    *Bar met* takes the rank-sum p-values (the runs as independent samples);
+    *met, paired* the signed-rank ones (run ``s`` of each algorithm paired by its
+    shared start, :func:`paired_p`).
+    """
     by = {(r.handling, r.start, r.algorithm): r for r in rows}
     baselines = [a for a in ALGORITHMS if a != REFERENCE_ALGORITHM]
     lines = [
         "| Handling | Start | Feasible (>= 18/20) | Median ratio (<= 1.05) | "
         + "".join(f"p Q vs {algorithm_label(b)} (< 0.05) | " for b in baselines)
-        + f"{algorithm_label(REFERENCE_ALGORITHM)}'s Q lower | Bar met |",
-        "|" + "---|" * (6 + len(baselines)),
+        + "".join(f"paired p Q vs {algorithm_label(b)} | " for b in baselines)
+        + f"{algorithm_label(REFERENCE_ALGORITHM)}'s Q lower | Bar met | Met, paired |",
+        "|" + "---|" * (7 + 2 * len(baselines)),
     ]
     for r in rows:
         if r.algorithm != REFERENCE_ALGORITHM:
             continue
-        ps, lower = [], []
+        ps, paired, lower = [], [], []
         for base in baselines:
             other = by.get((r.handling, r.start, base))
             if other is None:
                 continue
             ps.append(other.p_q)
+            paired.append(other.p_q_paired)
             lower.append(r.median_q < other.median_q)
-        beats = all(p is not None and p < BAR_P for p in ps) and all(lower)
         complete = len(ps) == len(baselines)
-        met = r.meets_bar and beats and complete
-        cells = " | ".join(_p(p) for p in ps) if complete else " | ".join("—" for _ in baselines)
+
+        def below(values: list[float | None]) -> bool:
+            return all(p is not None and p < BAR_P for p in values)
+
+        met = r.meets_bar and below(ps) and all(lower) and complete
+        met_paired = r.meets_bar and below(paired) and all(lower) and complete
+        dash = " | ".join("—" for _ in baselines)
+        cells = " | ".join(_p(p) for p in ps) if complete else dash
+        paired_cells = " | ".join(_p(p) for p in paired) if complete else dash
         lines.append(
             f"| {r.handling} | {r.start} | {r.feasible}/{r.runs} | {r.median_ratio:.4f} "
-            f"| {cells} | {'yes' if all(lower) else 'no'} | {'**yes**' if met else 'no'} |"
+            f"| {cells} | {paired_cells} | {'yes' if all(lower) else 'no'} "
+            f"| {'**yes**' if met else 'no'} | {'**yes**' if met_paired else 'no'} |"
         )
     return "\n".join(lines) + "\n"

@@ -208,6 +208,7 @@ class Task:
     population: int | None = None
     handling: str | None = None  # a HANDLINGS name; None: the mission's own
     initialization: str | None = None  # "random" or "geometric"; None: the mission's own
+    params: tuple[tuple[str, float | int | bool], ...] = ()  # added to planner.params
 
 
 @dataclass(frozen=True)
@@ -288,6 +289,10 @@ def run_task(task: Task) -> Outcome:
     optimizer's time alone, the same for every run of a case.
     """
     sc = case_scenario(task.case, task.warm_start, task.handling, task.initialization)
+    if task.params:
+        planner = sc.mission.planner
+        planner = planner.model_copy(update={"params": {**planner.params, **dict(task.params)}})
+        sc = dataclasses.replace(sc, mission=sc.mission.model_copy(update={"planner": planner}))
     up = sc.uav(task.case.uav_id)
     seed_q = seed_height = math.nan
     if task.warm_start == "reference":

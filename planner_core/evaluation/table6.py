@@ -178,6 +178,25 @@ def ranksum_p(a: Sequence[float], b: Sequence[float]) -> float:
     return 1.0 if math.isnan(p) else p
 
 
+def signed_rank_p(a: Sequence[float], b: Sequence[float]) -> float:
+    """Two-sided Wilcoxon signed-rank p-value of the paired samples ``a`` and ``b``.
+
+    ``a[i]`` and ``b[i]`` are one pair (the same seed). Pairs with a zero difference
+    are dropped (Wilcoxon's own treatment); 1.0 if every pair ties, NaN without pairs
+    or when the lengths differ.
+    """
+    from scipy import stats
+
+    x = np.asarray(a, dtype=float)
+    y = np.asarray(b, dtype=float)
+    if x.size == 0 or x.shape != y.shape:
+        return math.nan
+    if np.all(x == y):
+        return 1.0
+    p = float(stats.wilcoxon(x, y, zero_method="wilcox").pvalue)
+    return 1.0 if math.isnan(p) else p
+
+
 def summarize(
     outcomes: Iterable[RunOutcome], algorithms: Sequence[str], functions: Sequence[str]
 ) -> list[Row]:

@@ -15,7 +15,8 @@ The paper's Algorithm 2 (eqs. 17-22) on top of :mod:`planner_core.search.optimiz
       per dimension, seeded from the generator at initialization and *carried
       across iterations*: it advances by one map step each time it is used) gives
       the trial ``X' = (1 - lam)*X_best + lam*(lb + z*(ub - lb))`` with
-      ``lam = (T - l + 1)/T``.
+      ``lam = (T - l + 1)/T`` (or, with ``chaos_weight_min`` ``w``,
+      ``lam = w**((l - 1)/T)``: see :func:`chaos_weight`).
    b. **Cauchy mutation** (eqs. 20-21) of the best flame:
       ``X' = X + X*tan((xi - 1/2)*pi)`` applied to a random subset of dimensions
       (each with probability ``cauchy_rate``, default ``1/n_var``, and always at
@@ -34,6 +35,14 @@ Choices where the paper is ambiguous (kept deliberately):
   step around the best, local search). Taking the chaotic point itself would be a
   random restart that is almost never better than the best flame; the
   combination also stays inside the bounds by construction.
+  Measured on the paper's route scenario (geometric start, Deb's rules, 20
+  seeds), the linear weight never produced an accepted trial (0 of about 4000):
+  a step of 1/T of the way to a random point still moves all 80 coordinates by
+  about 0.1 % of their range at once. ``chaos_weight_min`` (an option, off by
+  default so that the benchmarks and the default algorithm stay as they were)
+  makes the weight fall geometrically, ``w**((l - 1)/T)``, from 1 to about
+  ``w``: the trial then searches at every scale from the whole box down to
+  ``w`` of it, and the same number of trials is accepted tens of times per run.
 * *Acceptance of the chaotic trial*: greedy (eq. 22's test), like the Cauchy
   trial, so that the best flame is never lost; the paper gives no test for it,
   and replacing the best flame unconditionally every fifth iteration would throw
@@ -94,15 +103,22 @@ class OLTCMFOParams(MFOParams):
         At least one dimension always mutates.
     cauchy_trials : int
         Cauchy trial vectors per iteration (evaluated together, best one tested), >= 1.
+    chaos_weight_min : float or None
+        None (default): the chaotic trial's weight falls linearly, ``(T - l + 1)/T``.
+        A number ``w`` in (0, 1]: it falls geometrically, ``w**((l - 1)/T)``
+        (:func:`chaos_weight`).
     """
 
     chaos_probability: float = 0.2
     chaos_r: float = DEFAULT_LOGISTIC_TENT_R
     cauchy_rate: float | None = None
     cauchy_trials: int = 1
+    chaos_weight_min: float | None = None
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        if self.chaos_weight_min is not None:
+            check_real("chaos_weight_min", self.chaos_weight_min, low=0.0, high=1.0, low_open=True)
         check_real("chaos_probability", self.chaos_probability, low=0.0, high=1.0)
         check_real("chaos_r", self.chaos_r, low=0.0, high=4.0, low_open=True)
         if self.cauchy_rate is not None:
@@ -130,6 +146,17 @@ def random_opposition(
     numpy.ndarray, shape (N, n_var)
     """
     return clip_to_bounds(lb + ub - rand * x, lb, ub)
+
+
+def chaos_weight(iteration: int, iterations: int, weight_min: float | None = None) -> float:
+    """The chaotic trial's weight ``lam`` at iteration ``iteration`` (1-based) of ``iterations``.
+
+    ``weight_min`` None: ``(T - l + 1)/T``, linear from 1 to 1/T. Otherwise
+    ``weight_min**((l - 1)/T)``, geometric from 1 to ``weight_min**((T - 1)/T)``.
+    """
+    if weight_min is None:
+        return (iterations - iteration + 1) / iterations
+    return float(weight_min ** ((iteration - 1) / iterations))
 
 
 def chaotic_trial(
@@ -311,7 +338,7 @@ class OLTCMFO(MFO):
         if fire.size:
             z = logistic_tent(s.z[fire], p.chaos_r)
             s.z[fire] = z
-            weight = (p.iterations - iteration + 1) / p.iterations
+            weight = chaos_weight(iteration, p.iterations, p.chaos_weight_min)
             trial = chaotic_trial(s.flames[fire, 0], z, s.lb, s.ub, weight)
             cost, violation = s.evaluate_some(fire, trial)
             # eq. (22): f(X') - f(X_best) < 0, or the ranking's preference
