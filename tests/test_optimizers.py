@@ -36,6 +36,7 @@ from planner_core.search.optimizers.oltc_mfo import (
     cauchy_factors,
     cauchy_mask,
     cauchy_trial,
+    chaos_weight,
     chaotic_trial,
     random_opposition,
 )
@@ -273,10 +274,24 @@ def test_oltc_chaos_state_carries_across_iterations() -> None:
     np.testing.assert_allclose(rec.calls[4][0], expected, rtol=1e-12)
 
 
-def test_oltc_class_replays_the_pure_equations() -> None:
+def test_chaos_weight_hand_computed() -> None:
+    # linear (the default): (T - l + 1)/T
+    assert chaos_weight(1, 1000) == 1.0 and chaos_weight(1000, 1000) == 1 / 1000
+    assert chaos_weight(501, 1000) == 0.5
+    # geometric: w**((l - 1)/T): 1e-4**0 = 1, 1e-4**0.5 = 1e-2, 1e-4**0.999 at the end
+    assert chaos_weight(1, 1000, 1e-4) == 1.0
+    assert chaos_weight(501, 1000, 1e-4) == pytest.approx(1e-2, rel=1e-12)
+    assert chaos_weight(1000, 1000, 1e-4) == pytest.approx(10 ** (-4 * 0.999), rel=1e-12)
+    assert chaos_weight(7, 10, 1.0) == 1.0
+
+
+@pytest.mark.parametrize("weight_min", [None, 1e-3])
+def test_oltc_class_replays_the_pure_equations(weight_min: float | None) -> None:
     """OLTC-MFO recomputed from the documented draw order, with eq. (22) acceptance."""
     n, iters, seed, trials = 5, 12, 1, 2
-    params = OLTCMFOParams(population=n, iterations=iters, cauchy_trials=trials)
+    params = OLTCMFOParams(
+        population=n, iterations=iters, cauchy_trials=trials, chaos_weight_min=weight_min
+    )
     rec = Recorder()
     res = OLTCMFO(params).minimize(rec, LB, UB, np.random.default_rng(seed))
     rng = np.random.default_rng(seed)
@@ -299,7 +314,10 @@ def test_oltc_class_replays_the_pure_equations() -> None:
     for it in range(1, iters + 1):
         if chaos_u[it - 1] < 0.2:
             z = logistic_tent(z, params.chaos_r)
-            trial = chaotic_trial(flames[0], z, LB, UB, (iters - it + 1) / iters)
+            # linear from 1 to 1/T, or geometric from 1 to about weight_min
+            linear = (iters - it + 1) / iters
+            w = linear if weight_min is None else weight_min ** ((it - 1) / iters)
+            trial = chaotic_trial(flames[0], z, LB, UB, w)
             np.testing.assert_allclose(next(calls), trial)
             c = sphere(trial)[0]
             if c - fcost[0] < 0:
@@ -553,6 +571,9 @@ def test_bad_arguments_name_their_field() -> None:
         (OLTCMFOParams, {"chaos_r": 4.5}, "chaos_r"),
         (OLTCMFOParams, {"cauchy_rate": 0.0}, "cauchy_rate"),
         (OLTCMFOParams, {"cauchy_trials": 0}, "cauchy_trials"),
+        (OLTCMFOParams, {"chaos_weight_min": 0.0}, "chaos_weight_min"),
+        (OLTCMFOParams, {"chaos_weight_min": 1.5}, "chaos_weight_min"),
+        (OLTCMFOParams, {"chaos_weight_min": math.nan}, "chaos_weight_min"),
         (OLTCMFOParams, {"population": 0}, "population"),
         (TCSAMFOParams, {"cooling_rate": 1.0}, "cooling_rate"),
         (TCSAMFOParams, {"initial_temperature": -1.0}, "initial_temperature"),
@@ -570,6 +591,7 @@ def test_params_validation_names_the_field(cls: type, kwargs: dict, field: str) 
 def test_params_defaults_are_the_papers() -> None:
     p = OLTCMFOParams()
     assert (p.population, p.iterations, p.b, p.chaos_probability) == (30, 1000, 1.0, 0.2)
+    assert p.chaos_weight_min is None  # the linear chaotic weight
     with pytest.raises(FrozenInstanceError):
         p.population = 5  # type: ignore[misc]
 

@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 
 from planner_core.cli.main import main
-from planner_core.evaluation.paper import bar_table, paired_p, q_floor, summarize_paper
-from planner_core.evaluation.quality import Outcome
+from planner_core.evaluation.paper import bar_table, paired_p, paper_tasks, q_floor, summarize_paper
+from planner_core.evaluation.quality import Case, Outcome, run_task
 from planner_core.evaluation.table6 import ranksum_p, signed_rank_p
 from planner_core.model.mission import load_mission
 from planner_core.problem.scenario import build_scenario
@@ -139,6 +139,10 @@ def test_paper_command_quick(tmp_path: Path, capsys: pytest.CaptureFixture[str])
         (["--starts", "lhs"], "--starts: unknown name 'lhs'"),
         (["--uav", "uav9"], "--uav: no UAV 'uav9'"),
         (["--seeds", "0"], "--seeds: must be >= 1"),
+        (["--oltc-param", "chaos_weight_min=0"], "--oltc-param: chaos_weight_min: must be > 0"),
+        (["--oltc-param", "chaos_weight_min=x"], "--oltc-param: chaos_weight_min: not a number"),
+        (["--oltc-param", "foo=1"], "--oltc-param: foo: unknown parameter(s) foo"),
+        (["--oltc-param", "cauchy_trials"], "--oltc-param: expected NAME=VALUE"),
     ],
 )
 def test_paper_command_bad_arguments(
@@ -147,3 +151,31 @@ def test_paper_command_bad_arguments(
     base = ["paper", "--mission", str(EXAMPLES / "paper-1uav.json"), "--out-dir", str(tmp_path)]
     assert main(base + argv) == 2
     assert message in capsys.readouterr().err
+
+
+def test_oltc_params_reach_oltc_mfo_only(tmp_path: Path) -> None:
+    mission = load_mission(EXAMPLES / "paper-1uav.json")
+    case = Case("paper-1uav", mission, EXAMPLES, "uav1")
+    algs = ["mfo", "tcsa_mfo", "oltc_mfo"]
+    extra = {"chaos_weight_min": 1e-4, "cauchy_trials": 2}
+    tasks = paper_tasks(case, ["feasibility"], ["geometric"], algs, [0, 1], 3, extra)
+    assert [(t.algorithm, t.params) for t in tasks[::2]] == [
+        ("mfo", ()),
+        ("tcsa_mfo", ()),
+        ("oltc_mfo", (("cauchy_trials", 2), ("chaos_weight_min", 1e-4))),
+    ]
+    # the parameter changes OLTC-MFO's run (more Cauchy trials: more evaluations)
+    plain = dataclasses.replace(tasks[4], params=())
+    assert run_task(tasks[4]).cost != run_task(plain).cost
+    code = main(
+        [
+            "paper", "--mission", str(EXAMPLES / "paper-1uav.json"), "--seeds", "1",
+            "--iterations", "3", "--handlings", "feasibility", "--starts", "geometric",
+            "--workers", "1", "--out-dir", str(tmp_path), "--no-progress",
+            "--oltc-param", "chaos_weight_min=1e-4",
+        ]
+    )  # fmt: skip
+    assert code == 0
+    text = (tmp_path / "paper-table8.md").read_text()
+    assert "--oltc-param chaos_weight_min=0.0001" in text
+    assert "OLTC-MFO's own parameters: `chaos_weight_min` = 0.0001" in text
