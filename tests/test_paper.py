@@ -11,9 +11,9 @@ import pytest
 
 from planner_core.cli.main import main
 from planner_core.evaluation.paper import bar_table, paired_p, paper_tasks, q_floor, summarize_paper
-from planner_core.evaluation.quality import Case, Outcome, run_task
+from planner_core.evaluation.quality import Case, Outcome, case_scenario, run_task
 from planner_core.evaluation.table6 import ranksum_p, signed_rank_p
-from planner_core.model.mission import load_mission
+from planner_core.model.mission import EpsilonSettings, load_mission
 from planner_core.problem.scenario import build_scenario
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -143,6 +143,9 @@ def test_paper_command_quick(tmp_path: Path, capsys: pytest.CaptureFixture[str])
         (["--oltc-param", "chaos_weight_min=x"], "--oltc-param: chaos_weight_min: not a number"),
         (["--oltc-param", "foo=1"], "--oltc-param: foo: unknown parameter(s) foo"),
         (["--oltc-param", "cauchy_trials"], "--oltc-param: expected NAME=VALUE"),
+        (["--epsilon", "0.2,0.8"], "--epsilon: expected QUANTILE,FRACTION,EXPONENT"),
+        (["--epsilon", "0.2,x,2"], "--epsilon: expected QUANTILE,FRACTION,EXPONENT"),
+        (["--epsilon", "0.2,0,2"], "--epsilon: fraction: Input should be greater than 0"),
     ],
 )
 def test_paper_command_bad_arguments(
@@ -179,3 +182,20 @@ def test_oltc_params_reach_oltc_mfo_only(tmp_path: Path) -> None:
     text = (tmp_path / "paper-table8.md").read_text()
     assert "--oltc-param chaos_weight_min=0.0001" in text
     assert "OLTC-MFO's own parameters: `chaos_weight_min` = 0.0001" in text
+
+
+def test_epsilon_level_reaches_every_algorithm_of_the_epsilon_handling() -> None:
+    mission = load_mission(EXAMPLES / "paper-1uav.json")
+    case = Case("paper-1uav", mission, EXAMPLES, "uav1")
+    level = EpsilonSettings(quantile=0.5, fraction=0.8, exponent=1.0)
+    tasks = paper_tasks(
+        case, ["epsilon", "feasibility"], ["random"], ["mfo", "oltc_mfo"], [0], 2, None, level
+    )
+    assert all(t.epsilon == level for t in tasks)
+    eps = case_scenario(case, "none", "epsilon", "random", level).mission.planner.constraints
+    assert eps.epsilon == level
+    plain = case_scenario(case, "none", "epsilon", "random").mission.planner.constraints
+    assert plain.epsilon == EpsilonSettings()
+    # the feasibility handling has no level, whatever the option
+    feas = case_scenario(case, "none", "feasibility", "random", level).mission.planner
+    assert feas.constraints.epsilon is None

@@ -17,6 +17,8 @@ import time
 from datetime import UTC, datetime
 from pathlib import Path
 
+from pydantic import ValidationError
+
 from planner_core.cli.options import at_least, choose
 from planner_core.errors import InputError, OptimizerError
 from planner_core.evaluation.paper import (
@@ -41,7 +43,7 @@ from planner_core.evaluation.quality import (
     write_csv,
 )
 from planner_core.evaluation.runner import machine_description, progress_bar
-from planner_core.model.mission import load_mission
+from planner_core.model.mission import EpsilonSettings, load_mission
 from planner_core.search.optimizers import ALGORITHMS, REFERENCE_ALGORITHM, make_optimizer
 
 QUICK_SEEDS = 3
@@ -92,6 +94,37 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="an OLTC-MFO parameter (planner.params) for OLTC-MFO's runs only, e.g. "
         "chaos_weight_min=1e-4; repeatable",
     )
+    p.add_argument(
+        "--epsilon",
+        default=None,
+        metavar="QUANTILE,FRACTION,EXPONENT",
+        help="the epsilon handling's level (default 0.2,0.5,2: planner.constraints.epsilon's "
+        "defaults)",
+    )
+
+
+def epsilon_level(text: str | None) -> EpsilonSettings | None:
+    """``QUANTILE,FRACTION,EXPONENT`` as an epsilon level (None: the defaults).
+
+    Raises
+    ------
+    InputError
+        ``--epsilon`` for anything but three numbers in their ranges.
+    """
+    if text is None:
+        return None
+    parts = text.split(",")
+    try:
+        values = [float(v) for v in parts]
+    except ValueError:
+        values = []
+    if len(values) != 3:
+        raise InputError("--epsilon", f"expected QUANTILE,FRACTION,EXPONENT, got {text!r}")
+    try:
+        return EpsilonSettings(quantile=values[0], fraction=values[1], exponent=values[2])
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        raise InputError("--epsilon", f"{err['loc'][0]}: {err['msg']}") from None
 
 
 def _value(text: str) -> float | int | bool:
@@ -144,6 +177,7 @@ def run(args: argparse.Namespace) -> int:
     handlings = choose("--handlings", args.handlings, list(HANDLINGS))
     starts = choose("--starts", args.starts, list(STARTS))
     extra = oltc_params(args.oltc_param)
+    level = epsilon_level(args.epsilon)
     mission = load_mission(args.mission)
     ids = [u.id for u in mission.uavs]
     uav = args.uav or ids[0]
@@ -155,7 +189,7 @@ def run(args: argparse.Namespace) -> int:
     wall = time.perf_counter()
     ref = case_reference(case)
     seed_list = list(range(args.first_seed, args.first_seed + seeds))
-    tasks = paper_tasks(case, handlings, starts, algorithms, seed_list, iterations, extra)
+    tasks = paper_tasks(case, handlings, starts, algorithms, seed_list, iterations, extra, level)
     with progress_bar(len(tasks), "paper", "plan", not args.no_progress) as bar:
         outcomes = run_all(tasks, args.workers, bar)
     wall = time.perf_counter() - wall
@@ -170,7 +204,9 @@ def run(args: argparse.Namespace) -> int:
         + f" --starts {','.join(starts)} --workers {args.workers}"
         + f" --out-dir {args.out_dir} --stem {args.stem}"
         + "".join(f" --oltc-param {k}={v}" for k, v in extra.items())
+        + (f" --epsilon {args.epsilon}" if level is not None else "")
     )
+    eps = level or EpsilonSettings()
     budget = f"{iterations} iterations" if iterations is not None else "the mission's iterations"
     planner = mission.planner
     paper = ", ".join(f"{a} {PAPER_LENGTHS_KM[a]:.2f} km" for a in algorithms)
@@ -200,9 +236,9 @@ def run(args: argparse.Namespace) -> int:
         'rules on that violation (`planner.constraints.mode = "feasibility"`), each threat '
         "measured by its chord plus the segments' intrusion depths (`threat_measure` "
         '`"chord_depth"`, the axis encoding\'s default); `chord` is the same with the chord '
-        'alone (`threat_measure = "chord"`); `epsilon` is `feasibility` with the default '
-        "epsilon level (`planner.constraints.epsilon = {}`: quantile 0.2, fraction 0.5, "
-        "exponent 2).\n"
+        'alone (`threat_measure = "chord"`); `epsilon` is `feasibility` with the '
+        f"epsilon level (`planner.constraints.epsilon`: quantile {eps.quantile:g}, fraction "
+        f"{eps.fraction:g}, exponent {eps.exponent:g}).\n"
         "- *Start*: `random` is the paper's initial population (uniform in the box; Tent "
         'chaos for TCSA-MFO); `geometric` is `planner.initialization = "geometric"` (smooth '
         "random routes near the axis in the height band); `reference` is the warm start (the "

@@ -30,6 +30,7 @@ from planner_core.evaluation.quality import (
     Task,
 )
 from planner_core.evaluation.table6 import ranksum_p, signed_rank_p
+from planner_core.model.mission import EpsilonSettings
 from planner_core.problem.objective import RouteProblem
 from planner_core.search.optimizers import ALGORITHMS, REFERENCE_ALGORITHM, algorithm_label
 
@@ -55,11 +56,13 @@ def paper_tasks(
     seeds: Sequence[int],
     iterations: int | None = None,
     oltc_params: dict[str, float | int | bool] | None = None,
+    epsilon: EpsilonSettings | None = None,
 ) -> list[Task]:
     """One task per handling, start, algorithm and seed, in that order.
 
     ``oltc_params`` are added to OLTC-MFO's ``planner.params`` (its options the
-    baselines do not have, e.g. ``chaos_weight_min``).
+    baselines do not have, e.g. ``chaos_weight_min``); ``epsilon`` is the level of
+    the ``epsilon`` handling for every algorithm (None: the defaults).
     """
     extra = tuple(sorted((oltc_params or {}).items()))
     tasks = []
@@ -80,6 +83,7 @@ def paper_tasks(
                             handling=h,
                             initialization=init,
                             params=params,
+                            epsilon=epsilon,
                         )
                     )
     return tasks

@@ -209,6 +209,7 @@ class Task:
     handling: str | None = None  # a HANDLINGS name; None: the mission's own
     initialization: str | None = None  # "random" or "geometric"; None: the mission's own
     params: tuple[tuple[str, float | int | bool], ...] = ()  # added to planner.params
+    epsilon: EpsilonSettings | None = None  # the "epsilon" handling's level; None: defaults
 
 
 @dataclass(frozen=True)
@@ -243,18 +244,22 @@ def case_scenario(
     warm_start: str = "none",
     handling: str | None = None,
     initialization: str | None = None,
+    epsilon: EpsilonSettings | None = None,
 ) -> Scenario:
     """The case's scenario with ``planner.warm_start`` (and a handling) set, built once per process.
 
     The report measures the paper's encoding (``planner.encoding = "axis"``), cold and
     reference-warm-started. Both warm-start modes share one problem object per
-    penalty form, hence one cached reference route.
+    penalty form, hence one cached reference route. ``epsilon`` is the level of a
+    handling that uses one (None: :class:`EpsilonSettings`' defaults).
     """
     planner = case.mission.planner
     if handling is not None:
-        mode, penalty_mode, epsilon, measure = HANDLINGS[handling]
+        mode, penalty_mode, uses_epsilon, measure = HANDLINGS[handling]
         constraints = ConstraintSettings(
-            mode=mode, epsilon=EpsilonSettings() if epsilon else None, threat_measure=measure
+            mode=mode,
+            epsilon=(epsilon or EpsilonSettings()) if uses_epsilon else None,
+            threat_measure=measure,
         )
         planner = planner.model_copy(
             update={
@@ -288,7 +293,7 @@ def run_task(task: Task) -> Outcome:
     The reference route is computed before the clock starts: ``seconds`` is the
     optimizer's time alone, the same for every run of a case.
     """
-    sc = case_scenario(task.case, task.warm_start, task.handling, task.initialization)
+    sc = case_scenario(task.case, task.warm_start, task.handling, task.initialization, task.epsilon)
     if task.params:
         planner = sc.mission.planner
         planner = planner.model_copy(update={"params": {**planner.params, **dict(task.params)}})
