@@ -17,8 +17,10 @@ import time
 from datetime import UTC, datetime
 from pathlib import Path
 
+from pydantic import ValidationError
+
 from planner_core.cli.options import at_least, choose
-from planner_core.errors import InputError
+from planner_core.errors import InputError, OptimizerError
 from planner_core.evaluation.paper import (
     BAR_FEASIBLE,
     BAR_P,
@@ -41,8 +43,8 @@ from planner_core.evaluation.quality import (
     write_csv,
 )
 from planner_core.evaluation.runner import machine_description, progress_bar
-from planner_core.model.mission import load_mission
-from planner_core.search.optimizers import ALGORITHMS
+from planner_core.model.mission import EpsilonSettings, load_mission
+from planner_core.search.optimizers import ALGORITHMS, REFERENCE_ALGORITHM, make_optimizer
 
 QUICK_SEEDS = 3
 QUICK_ITERATIONS = 60
@@ -84,6 +86,79 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help=f"CI-sized: {QUICK_SEEDS} seeds of {QUICK_ITERATIONS} iterations",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--oltc-param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="an OLTC-MFO parameter (planner.params) for OLTC-MFO's runs only, e.g. "
+        "chaos_weight_min=1e-4; repeatable",
+    )
+    p.add_argument(
+        "--epsilon",
+        default=None,
+        metavar="QUANTILE,FRACTION,EXPONENT",
+        help="the epsilon handling's level (default 0.2,0.5,2: planner.constraints.epsilon's "
+        "defaults)",
+    )
+
+
+def epsilon_level(text: str | None) -> EpsilonSettings | None:
+    """``QUANTILE,FRACTION,EXPONENT`` as an epsilon level (None: the defaults).
+
+    Raises
+    ------
+    InputError
+        ``--epsilon`` for anything but three numbers in their ranges.
+    """
+    if text is None:
+        return None
+    parts = text.split(",")
+    try:
+        values = [float(v) for v in parts]
+    except ValueError:
+        values = []
+    if len(values) != 3:
+        raise InputError("--epsilon", f"expected QUANTILE,FRACTION,EXPONENT, got {text!r}")
+    try:
+        return EpsilonSettings(quantile=values[0], fraction=values[1], exponent=values[2])
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        raise InputError("--epsilon", f"{err['loc'][0]}: {err['msg']}") from None
+
+
+def _value(text: str) -> float | int | bool:
+    """A parameter value: true/false, an integer, or a real number."""
+    if text.lower() in ("true", "false"):
+        return text.lower() == "true"
+    try:
+        return int(text)
+    except ValueError:
+        return float(text)
+
+
+def oltc_params(items: list[str]) -> dict[str, float | int | bool]:
+    """``NAME=VALUE`` items as OLTC-MFO's parameters, checked by building the optimizer.
+
+    Raises
+    ------
+    InputError
+        ``--oltc-param`` for a malformed item, an unknown name or a bad value.
+    """
+    params: dict[str, float | int | bool] = {}
+    for item in items:
+        name, sep, text = item.partition("=")
+        if not sep or not name.strip():
+            raise InputError("--oltc-param", f"expected NAME=VALUE, got {item!r}")
+        try:
+            params[name.strip()] = _value(text.strip())
+        except ValueError:
+            raise InputError("--oltc-param", f"{name.strip()}: not a number: {text!r}") from None
+    try:
+        make_optimizer(REFERENCE_ALGORITHM, **params)
+    except OptimizerError as exc:
+        raise InputError("--oltc-param", str(exc)) from None
+    return params
 
 
 def run(args: argparse.Namespace) -> int:
@@ -101,6 +176,8 @@ def run(args: argparse.Namespace) -> int:
     algorithms = choose("--algorithms", args.algorithms, ALGORITHMS, "algorithm")
     handlings = choose("--handlings", args.handlings, list(HANDLINGS))
     starts = choose("--starts", args.starts, list(STARTS))
+    extra = oltc_params(args.oltc_param)
+    level = epsilon_level(args.epsilon)
     mission = load_mission(args.mission)
     ids = [u.id for u in mission.uavs]
     uav = args.uav or ids[0]
@@ -112,7 +189,7 @@ def run(args: argparse.Namespace) -> int:
     wall = time.perf_counter()
     ref = case_reference(case)
     seed_list = list(range(args.first_seed, args.first_seed + seeds))
-    tasks = paper_tasks(case, handlings, starts, algorithms, seed_list, iterations)
+    tasks = paper_tasks(case, handlings, starts, algorithms, seed_list, iterations, extra, level)
     with progress_bar(len(tasks), "paper", "plan", not args.no_progress) as bar:
         outcomes = run_all(tasks, args.workers, bar)
     wall = time.perf_counter() - wall
@@ -126,7 +203,10 @@ def run(args: argparse.Namespace) -> int:
         + f" --algorithms {','.join(algorithms)} --handlings {','.join(handlings)}"
         + f" --starts {','.join(starts)} --workers {args.workers}"
         + f" --out-dir {args.out_dir} --stem {args.stem}"
+        + "".join(f" --oltc-param {k}={v}" for k, v in extra.items())
+        + (f" --epsilon {args.epsilon}" if level is not None else "")
     )
+    eps = level or EpsilonSettings()
     budget = f"{iterations} iterations" if iterations is not None else "the mission's iterations"
     planner = mission.planner
     paper = ", ".join(f"{a} {PAPER_LENGTHS_KM[a]:.2f} km" for a in algorithms)
@@ -138,7 +218,14 @@ def run(args: argparse.Namespace) -> int:
         f"- Settings: {seeds} seeds per row; {budget} (mission: population "
         f"{planner.population}, {planner.iterations} iterations, {planner.waypoints} "
         f"waypoints); {args.workers} worker(s); wall time {wall:.1f} s\n"
-        f"- Floor of Q (2 x bound + 2 x segments x min_agl_m): {floor:.6g}\n"
+        + (
+            "- OLTC-MFO's own parameters: "
+            + ", ".join(f"`{k}` = {v}" for k, v in extra.items())
+            + " (the baselines run with their defaults)\n"
+            if extra
+            else ""
+        )
+        + f"- Floor of Q (2 x bound + 2 x segments x min_agl_m): {floor:.6g}\n"
         f"- Lower bound (horizontal): {ref.bound / 1000:.3f} km; straight line "
         f"{ref.straight / 1000:.3f} km; reference route {ref.reference_length / 1000:.3f} km\n"
         f"- The paper's Table 8 (its own terrain, not published): {paper}\n\n"
@@ -149,9 +236,9 @@ def run(args: argparse.Namespace) -> int:
         'rules on that violation (`planner.constraints.mode = "feasibility"`), each threat '
         "measured by its chord plus the segments' intrusion depths (`threat_measure` "
         '`"chord_depth"`, the axis encoding\'s default); `chord` is the same with the chord '
-        'alone (`threat_measure = "chord"`); `epsilon` is `feasibility` with the default '
-        "epsilon level (`planner.constraints.epsilon = {}`: quantile 0.2, fraction 0.5, "
-        "exponent 2).\n"
+        'alone (`threat_measure = "chord"`); `epsilon` is `feasibility` with the '
+        f"epsilon level (`planner.constraints.epsilon`: quantile {eps.quantile:g}, fraction "
+        f"{eps.fraction:g}, exponent {eps.exponent:g}).\n"
         "- *Start*: `random` is the paper's initial population (uniform in the box; Tent "
         'chaos for TCSA-MFO); `geometric` is `planner.initialization = "geometric"` (smooth '
         "random routes near the axis in the height band); `reference` is the warm start (the "
@@ -159,7 +246,11 @@ def run(args: argparse.Namespace) -> int:
         "- *Feasible*: the feasibility report's verdict. *Ratio*: horizontal length over the "
         "lower bound. *Q*: eq. 8 with the count penalty and the mission's weights, the same "
         "yardstick whatever the handling. *p Q*, *p length*: two-sided Wilcoxon rank-sum "
-        "p-values of OLTC-MFO against the row's algorithm, same handling and start. *Q below "
+        "p-values of OLTC-MFO against the row's algorithm, same handling and start; *p Q "
+        "paired*: the two-sided Wilcoxon signed-rank p-value on Q with run s of OLTC-MFO and "
+        "run s of the row's algorithm as a pair (with the geometric start, run s of every "
+        "algorithm starts from the same population: the pairs differ only by the "
+        "algorithm; *Met, paired* is the bar with these p-values). *Q below "
         "seed*: how much the refinement lowered Q below the warm start's seed (median, %); "
         "*gap to floor closed*: that gain as a share of the seed's Q minus the floor of Q "
         "(what any refinement could gain at most).\n\n"
