@@ -221,6 +221,17 @@ def test_cauchy_mutation_hand_computed() -> None:
     assert cauchy_trial(x, big, lb, ub)[0, 0] == 10.0
 
 
+def test_cauchy_factors_are_the_full_formula_bit_for_bit() -> None:
+    # only the mutating dimensions' tangents are computed: the same bits as
+    # 1 + tan((xi - 1/2) pi) * mask over every dimension
+    rng = np.random.default_rng(5)
+    xi = rng.random((20, 4, 30))
+    mask = rng.random((20, 4, 30)) < 0.1
+    full = 1.0 + np.tan((xi - 0.5) * np.pi) * mask
+    np.testing.assert_array_equal(cauchy_factors(xi, mask), full)
+    assert cauchy_factors(xi, mask).tobytes() == full.tobytes()
+
+
 def test_cauchy_mask_forces_one_dimension() -> None:
     u = np.array([[0.1, 0.9, 0.5], [0.9, 0.9, 0.9]])
     m = cauchy_mask(u, np.array([1, 2]), 0.3)

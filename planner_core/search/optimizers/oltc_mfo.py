@@ -193,7 +193,10 @@ def cauchy_factors(xi: np.ndarray, mask: np.ndarray) -> np.ndarray:
     mask : numpy.ndarray of bool, shape (..., n_var)
         Which dimensions mutate.
     """
-    return 1.0 + np.tan((xi - 0.5) * np.pi) * mask
+    # Only the mutating dimensions' tangents: elsewhere 1.0 + tan * 0.0 is 1.0 exactly.
+    out = np.ones(np.shape(xi))
+    out[mask] = 1.0 + np.tan((xi[mask] - 0.5) * np.pi)
+    return out
 
 
 def cauchy_mask(u: np.ndarray, forced: np.ndarray, rate: float) -> np.ndarray:
