@@ -270,3 +270,34 @@ def test_evaluator_checks_constrained_answers() -> None:
     with pytest.raises(OptimizerError) as exc:
         make_optimizer("mfo", ranking="deb")  # type: ignore[arg-type]
     assert exc.value.field == "ranking"
+
+
+def pinhole(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Cost sum(x), feasible only within 0.01 of (0.5, 1.0, 2.0): a tiny feasible island.
+
+    The cheaper routes all around it are slightly infeasible, so under an epsilon level
+    the swarm leaves the island and does not come back.
+    """
+    centre = np.array([0.5, 1.0, 2.0])
+    miss = np.abs(x - centre).max(axis=1)
+    return x.sum(axis=1), np.maximum(miss - 0.01, 0.0)
+
+
+@pytest.mark.parametrize("name", sorted(OPTIMIZERS))
+def test_an_epsilon_run_returns_the_best_route_by_the_plain_rules(name: str) -> None:
+    # a feasible seed (the warm start) must survive the relaxed phase: the result is
+    # the best of every evaluated row by Deb's plain rules, not the relaxed swarm's
+    seed = np.array([[0.5, 1.0, 2.0]])
+    level = EpsilonLevel(quantile=0.9, fraction=0.8, exponent=2.0)
+    seen: list[Progress] = []
+    opt = make_optimizer(name, ranking=FeasibilityRanking(level), population=10, iterations=60)
+    res = opt.minimize(
+        pinhole, LB, UB, np.random.default_rng(1), initial=seed, callback=seen.append
+    )
+    assert res.violation == 0.0
+    cost, viol = pinhole(res.x[None])
+    assert res.cost == cost[0] <= 3.5 and viol[0] == 0.0
+    # the record, reported every iteration, never gets worse by the plain rules
+    pairs = [(p.best_cost, p.best_violation) for p in seen]
+    assert all(deb_not_worse(a, b) for a, b in itertools.pairwise(pairs))
+    assert np.all(np.diff(res.violation_history) <= 0) and res.violation_history[-1] == 0.0

@@ -35,7 +35,7 @@ from typing import Any, ClassVar, Generic, TypeVar
 import numpy as np
 
 from planner_core.errors import OptimizerError, finite_number
-from planner_core.search.optimizers.ranking import CostRanking, Ranking
+from planner_core.search.optimizers.ranking import CostRanking, FeasibilityRanking, Ranking
 from planner_core.search.optimizers.termination import (
     RAN_ALL_ITERATIONS,
     AnyOf,
@@ -315,6 +315,37 @@ class Evaluator:
         return costs, violations
 
 
+class StrictRecord(Evaluator):
+    """An :class:`Evaluator` that keeps the best row it ever evaluated by Deb's plain rules.
+
+    For a ranking with a level (the epsilon schedule) the swarm compares routes
+    with violations up to the level as feasible, so its best flame, and the
+    optimizer's record of the best, may trade a truly feasible route for a
+    cheaper, slightly infeasible one while the level is above 0, and the feasible
+    one is lost (a feasible warm start, say). The run's result is judged by the
+    plain rules: this record, which sees every evaluated row, is what a relaxed
+    run returns. One run only (a level is kept per run).
+    """
+
+    __slots__ = ("best_cost", "best_violation", "best_x", "rules")
+
+    def __init__(self, objective: Objective, n_var: int) -> None:
+        super().__init__(objective)
+        self.rules = FeasibilityRanking()
+        self.best_x = np.full(n_var, np.nan)
+        self.best_cost = math.inf
+        self.best_violation = math.inf
+
+    def __call__(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        costs, violations = super().__call__(x)
+        i = int(self.rules.order(costs, violations)[0])
+        c, v = float(costs[i]), float(violations[i])
+        if self.rules.better(c, v, self.best_cost, self.best_violation):
+            self.best_x = np.array(x[i], dtype=float)
+            self.best_cost, self.best_violation = c, v
+        return costs, violations
+
+
 class State:
     """Mutable state of a batch of ``R`` runs (algorithms add their own attributes).
 
@@ -547,7 +578,10 @@ class Optimizer(ABC, Generic[StateT]):
         iterations: int = self.params.iterations
         seeds = validate_initial(initial, lb.size, population, lb, ub)
         ranking = self.ranking
-        state = self._initialize(State(lb, ub, Evaluator(objective), rngs, ranking), seeds)
+        # A relaxed ranking (one run): the result is the best row by the plain rules.
+        record = StrictRecord(objective, lb.size) if ranking.per_run_state else None
+        evaluator = record if record is not None else Evaluator(objective)
+        state = self._initialize(State(lb, ub, evaluator, rngs, ranking), seeds)
         runs = len(rngs)
         history = np.empty((runs, iterations))
         violation_history = np.empty((runs, iterations))
@@ -562,6 +596,10 @@ class Optimizer(ABC, Generic[StateT]):
             if staged:
                 ranking.at_iteration(iteration)
             advance(state, iteration)
+            if record is not None:
+                state.best_cost[0] = record.best_cost
+                state.best_violation[0] = record.best_violation
+                state.best_x[0] = record.best_x
             history[:, iteration - 1] = state.best_cost
             violation_history[:, iteration - 1] = state.best_violation
             done = iteration
