@@ -7,6 +7,7 @@ caller's ``main(argv)`` leaves the collector as it found it.
 
 from __future__ import annotations
 
+import ast
 import gc
 import os
 import subprocess
@@ -91,9 +92,26 @@ def test_a_command_without_exit_at_once_tears_down_as_usual() -> None:
     assert done.returncode == 2 and done.stdout.strip() == "interpreter teardown"
 
 
+def _scipy_parts(code: str) -> set[str]:
+    """The scipy.optimize and scipy.sparse modules loaded after ``code``, in a fresh process."""
+    probe = (
+        f"{code}\n"
+        "import sys\n"
+        "print(sorted(m for m in sys.modules if m.startswith(('scipy.optimize',"
+        " 'scipy.sparse'))))\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    done = subprocess.run(
+        [sys.executable, "-c", probe], env=env, capture_output=True, text=True, check=True
+    )
+    return set(ast.literal_eval(done.stdout.splitlines()[-1]))
+
+
 def test_a_plan_imports_neither_scipy_optimize_nor_scipy_sparse(tmp_path: Path) -> None:
     # 0.4 s of every plan process before the LP went to highspy and the
-    # visibility graph's Dijkstra to planner_core.search.graph (issue 21)
+    # visibility graph's Dijkstra to planner_core.search.graph (issue 21). numba's
+    # BLAS check imports scipy.linalg, which in some scipy versions (1.16) imports
+    # scipy.sparse itself: a plan may load what that loads, and nothing more.
     import copy
     import json
 
@@ -101,17 +119,11 @@ def test_a_plan_imports_neither_scipy_optimize_nor_scipy_sparse(tmp_path: Path) 
 
     mission = tmp_path / "m.json"
     mission.write_text(json.dumps(copy.deepcopy(SMALL_MISSION)))
-    code = (
-        "import sys\n"
+    out = tmp_path / "p.geojson"
+    plan = _scipy_parts(
         "from planner_core.cli.main import main\n"
-        f"rc = main(['plan', {str(mission)!r}, '-o', {str(tmp_path / 'p.geojson')!r},"
-        " '--no-progress'])\n"
-        "print(rc, sorted(m for m in sys.modules if m.startswith(('scipy.optimize',"
-        " 'scipy.sparse'))))\n"
+        f"assert main(['plan', {str(mission)!r}, '-o', {str(out)!r}, '--no-progress']) in (0, 1)"
     )
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    done = subprocess.run(
-        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
-    )
-    rc, loaded = done.stdout.splitlines()[-1].split(" ", 1)
-    assert rc in ("0", "1") and loaded == "[]"
+    numba_needs = _scipy_parts("import numpy, scipy.linalg.cython_blas")
+    assert not any(m.startswith("scipy.optimize") for m in plan)
+    assert plan <= numba_needs, sorted(plan - numba_needs)
