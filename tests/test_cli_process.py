@@ -8,15 +8,32 @@ caller's ``main(argv)`` leaves the collector as it found it.
 from __future__ import annotations
 
 import ast
+import copy
 import gc
+import json
 import os
 import subprocess
 import sys
 from pathlib import Path
 
 from planner_core.cli.main import main
+from tests.conftest import SMALL_MISSION
 
 REPO = Path(__file__).resolve().parents[1]
+
+
+def _python(code: str, check: bool = False) -> subprocess.CompletedProcess[str]:
+    """``python -c code`` in a fresh process with this checkout on the path."""
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    return subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=check
+    )
+
+
+def _small_mission(tmp_path: Path) -> Path:
+    mission = tmp_path / "m.json"
+    mission.write_text(json.dumps(copy.deepcopy(SMALL_MISSION)))
+    return mission
 
 
 def test_main_with_arguments_leaves_the_collector_alone() -> None:
@@ -35,10 +52,7 @@ def test_the_process_command_freezes_what_it_imported() -> None:
         "rc = main()\n"
         "print(rc, gc.isenabled(), before, gc.get_freeze_count() > 1000)\n"
     )
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    done = subprocess.run(
-        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
-    )
+    done = _python(code, check=True)
     assert done.stdout.split() == ["2", "True", "0", "True"]
     assert "uavplan bench: error: --runs: must be >= 1, got 0" in done.stderr
 
@@ -51,18 +65,11 @@ def _plan_process(mission: Path, out: Path) -> subprocess.CompletedProcess[str]:
         f"sys.argv = ['uavplan', 'plan', {str(mission)!r}, '-o', {str(out)!r}, '--no-progress']\n"
         "sys.exit(main())\n"
     )
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    return subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    return _python(code)
 
 
 def test_plan_ends_its_process_at_once_with_its_output_and_exit_code(tmp_path: Path) -> None:
-    import copy
-    import json
-
-    from tests.conftest import SMALL_MISSION
-
-    mission = tmp_path / "m.json"
-    mission.write_text(json.dumps(copy.deepcopy(SMALL_MISSION)))
+    mission = _small_mission(tmp_path)
     out = tmp_path / "plan.geojson"
     done = _plan_process(mission, out)
     doc = json.loads(out.read_text())
@@ -87,8 +94,7 @@ def test_a_command_without_exit_at_once_tears_down_as_usual() -> None:
         "sys.argv = ['uavplan', 'bench', '--runs', '0']\n"
         "sys.exit(main())\n"
     )
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    done = _python(code)
     assert done.returncode == 2 and done.stdout.strip() == "interpreter teardown"
 
 
@@ -100,10 +106,7 @@ def _scipy_parts(code: str) -> set[str]:
         "print(sorted(m for m in sys.modules if m.startswith(('scipy.optimize',"
         " 'scipy.sparse'))))\n"
     )
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    done = subprocess.run(
-        [sys.executable, "-c", probe], env=env, capture_output=True, text=True, check=True
-    )
+    done = _python(probe, check=True)
     return set(ast.literal_eval(done.stdout.splitlines()[-1]))
 
 
@@ -112,13 +115,7 @@ def test_a_plan_imports_neither_scipy_optimize_nor_scipy_sparse(tmp_path: Path) 
     # visibility graph's Dijkstra to planner_core.search.graph (issue 21). numba's
     # BLAS check imports scipy.linalg, which in some scipy versions (1.16) imports
     # scipy.sparse itself: a plan may load what that loads, and nothing more.
-    import copy
-    import json
-
-    from tests.conftest import SMALL_MISSION
-
-    mission = tmp_path / "m.json"
-    mission.write_text(json.dumps(copy.deepcopy(SMALL_MISSION)))
+    mission = _small_mission(tmp_path)
     out = tmp_path / "p.geojson"
     plan = _scipy_parts(
         "from planner_core.cli.main import main\n"
