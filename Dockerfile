@@ -61,7 +61,7 @@ RUN pip install --no-deps /tmp/dist/*.whl \
     && mv /tmp/dist/examples /opt/uavplan/share/examples \
     && python -c "import planner_core, service.app, worker.cli; print('uav-route-planner', planner_core.__version__)" \
     && mkdir -p /opt/uavplan/numba-cache \
-    && NUMBA_CACHE_DIR=/opt/uavplan/numba-cache python -m planner_core.pipeline.warm \
+    && NUMBA_CACHE_DIR=/opt/uavplan/numba-cache uavplan compile /opt/uavplan/share/examples/*.json \
     && chown -R uavplan:uavplan /opt/uavplan/numba-cache \
     && rm -rf /tmp/dist /tmp/matplotlib /tmp/numba-cache
 

@@ -12,10 +12,11 @@ thresholds (8 accumulators from 8 terms, recursive halves above 128).
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 
-import numba  # a hard dependency: a broken install fails here, never skips
 import numpy as np
 import pytest
+from kernel_paths import PATHS, take_path
 
 from planner_core.evaluation import function_kernels as fk
 from planner_core.evaluation.functions import FUNCTION_NAMES, get_function
@@ -37,9 +38,14 @@ def populations(name: str, dimension: int, rng: np.random.Generator) -> list[np.
     return [uniform, spread, near, edges, np.asfortranarray(uniform), uniform[::2, :]]
 
 
-def test_kernels_are_compiled() -> None:
-    for kernel in (fk.schwefel_2_21, fk.rosenbrock, fk.rastrigin, fk.griewank, fk.penalized_2):
-        assert isinstance(kernel, numba.core.registry.CPUDispatcher)
+@pytest.fixture(params=PATHS, autouse=True)
+def kernel_path(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> Iterator[None]:
+    """Every test runs on the ahead-of-time module and on numba's JIT."""
+    yield from take_path(
+        request.param,
+        (fk.schwefel_2_21, fk.rosenbrock, fk.rastrigin, fk.griewank, fk.penalized_2),
+        monkeypatch,
+    )
 
 
 @pytest.mark.parametrize("name", FUNCTION_NAMES)

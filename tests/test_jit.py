@@ -1,4 +1,4 @@
-"""The numba cache folder follows every source file, not only the kernel's own."""
+"""Kernels: declared once, numba imported only when needed, its cache following every source."""
 
 from __future__ import annotations
 
@@ -9,27 +9,39 @@ from pathlib import Path
 import numba
 
 import planner_core.model.jit as jit
-import planner_core.problem.kernels  # noqa: F401  (a kernel module: its decorators ran)
+import planner_core.problem.kernels as kernels
 
 PACKAGE = jit.PACKAGE
 
 
-def test_every_kernel_module_takes_njit_from_planner_core_jit() -> None:
+def test_every_kernel_is_declared_through_planner_core_jit() -> None:
     users = []
     for path in sorted(PACKAGE.rglob("*.py")):
         text = path.read_text()
-        if path.name == "jit.py" or not re.search(r"njit\([^)]*cache=True", text):
+        assert "njit(" not in text or path.name == "jit.py", path
+        if path.name in ("jit.py", "compile.py"):
             continue
-        users.append(path.name)
-        assert "from planner_core.model.jit import njit" in text, path
-        assert not re.search(r"^\s*(from numba import|import numba)", text, re.M), path
-    assert {"kernels.py", "lattice.py", "validity.py"} <= set(users)
+        assert not re.search(r"^\s*(from numba[ .]|import numba)", text, re.M), path
+        if re.search(r"= kernel\(", text):
+            users.append(path.name)
+            assert "from planner_core.model.jit import kernel" in text, path
+    assert {"kernels.py", "lattice.py", "validity.py", "zones.py"} <= set(users)
 
 
 def test_numba_caches_into_the_folder_of_this_version_of_the_sources() -> None:
-    assert str(jit.CACHE_FOLDER) == numba.config.CACHE_DIR
-    assert jit.CACHE_FOLDER.name == jit.fingerprint()
-    assert jit.CACHE_FOLDER.is_dir()
+    numba = jit.numba_module()
+    assert numba is not None
+    assert str(jit.cache_folder()) == numba.config.CACHE_DIR
+    assert jit.cache_folder().name == jit.fingerprint()
+    assert jit.cache_folder().is_dir()
+
+
+def test_a_kernel_is_its_python_function_compiled() -> None:
+    k = kernels._segment_exact
+    assert isinstance(k, jit.Kernel) and k.py_func is kernels._segment_exact_py
+    assert isinstance(k.dispatcher, numba.core.registry.CPUDispatcher)
+    assert k.dispatcher.py_func is kernels._segment_exact_py
+    assert k in jit.KERNELS and k.name == "planner_core.problem.kernels._segment_exact_py"
 
 
 def test_the_fingerprint_changes_with_any_file_and_only_with_sources(tmp_path: Path) -> None:

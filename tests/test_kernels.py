@@ -256,19 +256,21 @@ def test_warm_up_loads_every_kernel_in_a_fresh_process() -> None:
     import sys
 
     code = (
-        "import sys, numba\n"
+        "import os\n"
+        "os.environ['UAVPLAN_AOT'] = '0'  # the JIT's own cache\n"
+        "import sys\n"
+        "from planner_core.model.jit import Kernel\n"
         "from planner_core.pipeline.warm import warm_up\n"
         "def kernels():\n"
         "    return {(m, n): v for m, mod in list(sys.modules.items())\n"
         "            if m.startswith('planner_core') for n, v in vars(mod).items()\n"
-        "            if isinstance(v, numba.core.registry.CPUDispatcher)\n"
-        "            and n.endswith('_kernel')}\n"
+        "            if isinstance(v, Kernel) and n.endswith('_kernel')}\n"
         "import planner_core.pipeline.uav, planner_core.search.guide\n"
-        "before = sum(bool(v.signatures) for v in kernels().values())\n"
+        "before = sum(k._dispatcher is not None for k in kernels().values())\n"
         "warm_up()\n"
         "after = kernels()\n"
-        "print(before, len(after), sorted(f'{m}.{n}' for (m, n), v in after.items()\n"
-        "                                  if not v.signatures))\n"
+        "print(before, len(after), sorted(f'{m}.{n}' for (m, n), k in after.items()\n"
+        "                                  if not (k.called and k.dispatcher.signatures)))\n"
     )
     before, count, missing = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True

@@ -11,10 +11,11 @@ summation or sort order) fails here, and the committed Table 6 would move.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 
-import numba  # a hard dependency: a broken install fails here, never skips
 import numpy as np
 import pytest
+from kernel_paths import PATHS, take_path
 
 from planner_core.search.optimizers.base import State, clip_to_bounds
 from planner_core.search.optimizers.mfo import (
@@ -36,9 +37,10 @@ def bits(x: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(x, dtype=np.float64).view(np.int64)
 
 
-def test_kernels_are_compiled() -> None:
-    for kernel in (spiral_factors, spiral_move, merge_by_cost):
-        assert isinstance(kernel, numba.core.registry.CPUDispatcher)
+@pytest.fixture(params=PATHS, autouse=True)
+def kernel_path(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> Iterator[None]:
+    """Every test runs on the ahead-of-time module and on numba's JIT."""
+    yield from take_path(request.param, (spiral_factors, spiral_move, merge_by_cost), monkeypatch)
 
 
 @pytest.mark.parametrize("b", [1.0, 0.5, 2.75])

@@ -28,6 +28,10 @@ BUILTIN_COMMANDS: dict[str, tuple[str, str]] = {
         "planner_core.cli.bench",
         "run the optimizers on the benchmark functions (Table 6)",
     ),
+    "compile": (
+        "planner_core.cli.compile",
+        "compile the planner's kernels ahead of time (a fast start for every process)",
+    ),
     "paper": (
         "planner_core.cli.paper",
         "reproduce the paper's Table 8 under each constraint handling and start",

@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from planner_core.model.jit import njit
+from planner_core.model.jit import kernel
 
 #: numpy's pairwise-sum block (``PW_BLOCKSIZE``).
 PW_BLOCKSIZE = 128
@@ -237,21 +237,11 @@ def _penalized_2_py(x: np.ndarray, shift: np.ndarray, out: np.ndarray) -> None:
         out[q] = s2 + _row_sum(pen, n)
 
 
-if njit is not None:
-    _block_sum = njit(cache=True, nogil=True)(_block_sum_py)
-    _pairwise = njit(cache=True, nogil=True)(_pairwise_py)
-    _row_sum = njit(cache=True, nogil=True)(_row_sum_py)
-    schwefel_2_21 = njit(cache=True, nogil=True)(_schwefel_2_21_py)
-    rosenbrock = njit(cache=True, nogil=True)(_rosenbrock_py)
-    rastrigin = njit(cache=True, nogil=True)(_rastrigin_py)
-    griewank = njit(cache=True, nogil=True)(_griewank_py)
-    penalized_2 = njit(cache=True, nogil=True)(_penalized_2_py)
-else:  # pragma: no cover - numba is a project dependency
-    _block_sum = _block_sum_py
-    _pairwise = _pairwise_py
-    _row_sum = _row_sum_py
-    schwefel_2_21 = _schwefel_2_21_py
-    rosenbrock = _rosenbrock_py
-    rastrigin = _rastrigin_py
-    griewank = _griewank_py
-    penalized_2 = _penalized_2_py
+_block_sum = kernel(_block_sum_py)
+_pairwise = kernel(_pairwise_py)
+_row_sum = kernel(_row_sum_py)
+schwefel_2_21 = kernel(_schwefel_2_21_py)
+rosenbrock = kernel(_rosenbrock_py)
+rastrigin = kernel(_rastrigin_py)
+griewank = kernel(_griewank_py)
+penalized_2 = kernel(_penalized_2_py)

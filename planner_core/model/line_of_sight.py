@@ -68,7 +68,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from planner_core.errors import ThreatError
-from planner_core.model.jit import njit
+from planner_core.model.jit import kernel
 from planner_core.model.terrain import Terrain
 from planner_core.model.terrain.lines import cell_ground, first_crossing
 
@@ -139,7 +139,7 @@ def _ray_sup_py(
     return best
 
 
-_ray_sup = njit(cache=True, nogil=True)(_ray_sup_py) if njit is not None else _ray_sup_py
+_ray_sup = kernel(_ray_sup_py)
 
 
 def _lowest_visible_py(
@@ -168,9 +168,7 @@ def _lowest_visible_py(
         out[i] = az + _ray_sup(heights, fax, fay, dfx, dfy, az, kd2) + kd2
 
 
-_lowest_visible = (
-    njit(cache=True, nogil=True)(_lowest_visible_py) if njit is not None else _lowest_visible_py
-)
+_lowest_visible = kernel(_lowest_visible_py)
 
 
 def _terrain_key(terrain: Terrain) -> str:

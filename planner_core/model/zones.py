@@ -44,7 +44,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from planner_core.errors import ThreatError, finite_number
-from planner_core.model.jit import njit
+from planner_core.model.jit import kernel
 from planner_core.model.terrain.lines import cell_ground
 
 if TYPE_CHECKING:
@@ -735,21 +735,20 @@ def _zone_chords_py(
             k += HEADER + 4 * int(zones[k])
 
 
-if njit is not None:
-    _pip_py = njit(cache=True, nogil=True)(_pip_py)
-    _point_segment_dist = njit(cache=True, nogil=True)(_point_segment_dist)
-    _orient = njit(cache=True, nogil=True)(_orient)
-    _seg_seg_dist = njit(cache=True, nogil=True)(_seg_seg_dist)
-    _sort_in_place = njit(cache=True, nogil=True)(_sort_in_place)
-    _inside_intervals_py = njit(cache=True, nogil=True)(_inside_intervals_py)
-    _touches_xy_py = njit(cache=True, nogil=True)(_touches_xy_py)
-    _point_box_dist = njit(cache=True, nogil=True)(_point_box_dist)
-    _square_near_py = njit(cache=True, nogil=True)(_square_near_py)
-    _quad_roots = njit(cache=True, nogil=True)(_quad_roots)
-    _trace_py = njit(cache=True, nogil=True)(_trace_py)
-    _zone_segment_py = njit(cache=True, nogil=True)(_zone_segment_py)
-    _zones_touch_py = njit(cache=True, nogil=True)(_zones_touch_py)
-    _zone_chords_py = njit(cache=True, nogil=True)(_zone_chords_py)
+_pip_py = kernel(_pip_py)
+_point_segment_dist = kernel(_point_segment_dist)
+_orient = kernel(_orient)
+_seg_seg_dist = kernel(_seg_seg_dist)
+_sort_in_place = kernel(_sort_in_place)
+_inside_intervals_py = kernel(_inside_intervals_py)
+_touches_xy_py = kernel(_touches_xy_py)
+_point_box_dist = kernel(_point_box_dist)
+_square_near_py = kernel(_square_near_py)
+_quad_roots = kernel(_quad_roots)
+_trace_py = kernel(_trace_py)
+_zone_segment_py = kernel(_zone_segment_py)
+_zones_touch_py = kernel(_zones_touch_py)
+_zone_chords_py = kernel(_zone_chords_py)
 
 #: Compiled entry points (the guide's segment test and the objective's chords).
 zone_segment = _zone_segment_py

@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from planner_core.model.jit import njit
+from planner_core.model.jit import kernel
 from planner_core.model.terrain.lines import cell_ground, first_crossing
 
 
@@ -124,7 +124,7 @@ def _terrain_terms_py(
         out[p, 2] = excess
 
 
-terrain_terms_kernel = njit(cache=True, nogil=True)(_terrain_terms_py) if njit is not None else None
+terrain_terms_kernel = kernel(_terrain_terms_py)
 
 
 def terrain_terms_numpy(
@@ -230,9 +230,7 @@ def _cylinder_rho_py(
     return math.sqrt(ex * ex + ey * ey)
 
 
-_cylinder_rho = (
-    njit(cache=True, nogil=True)(_cylinder_rho_py) if njit is not None else _cylinder_rho_py
-)
+_cylinder_rho = kernel(_cylinder_rho_py)
 
 
 def _threat_depths_py(
@@ -290,9 +288,7 @@ def _threat_depths_py(
 
 
 # Without numba the same loop runs uncompiled: one computation of the threat term.
-threat_depths_kernel = (
-    njit(cache=True, nogil=True)(_threat_depths_py) if njit else _threat_depths_py
-)
+threat_depths_kernel = kernel(_threat_depths_py)
 
 
 def _geometry_terms_py(
@@ -343,9 +339,7 @@ def _geometry_terms_py(
         out[p, 3] = ceil_ex
 
 
-geometry_terms_kernel = (
-    njit(cache=True, nogil=True)(_geometry_terms_py) if njit is not None else None
-)
+geometry_terms_kernel = kernel(_geometry_terms_py)
 
 
 def _segment_exact_py(
@@ -405,9 +399,7 @@ def _segment_exact_py(
     return seg_min, seg_max, integral
 
 
-_segment_exact = (
-    njit(cache=True, nogil=True)(_segment_exact_py) if njit is not None else (_segment_exact_py)
-)
+_segment_exact = kernel(_segment_exact_py)
 
 
 def _terrain_exact_py(
@@ -461,7 +453,7 @@ def _terrain_exact_py(
         out[p, 4] = route_max
 
 
-terrain_exact_kernel = njit(cache=True, nogil=True)(_terrain_exact_py) if njit is not None else None
+terrain_exact_kernel = kernel(_terrain_exact_py)
 
 
 def _threat_chords_py(
@@ -552,6 +544,4 @@ def _threat_chords_py(
                     out[p, ns + c] += (t1 - t0) * seg
 
 
-threat_chords_kernel = (
-    njit(cache=True, nogil=True)(_threat_chords_py) if njit else _threat_chords_py
-)
+threat_chords_kernel = kernel(_threat_chords_py)

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner_core.errors import InputError, ThreatError
-from planner_core.model.jit import njit
+from planner_core.model.jit import kernel
 from planner_core.model.line_of_sight import ShadowSurface, shadow_surface
 from planner_core.model.mission import Mission, SphereThreat
 from planner_core.model.terrain import Terrain
@@ -55,7 +55,7 @@ def _chord_py(
     return max((-bb - sq) / aa, 0.0), min((-bb + sq) / aa, 1.0)
 
 
-_chord = njit(cache=True, nogil=True)(_chord_py) if njit is not None else _chord_py
+_chord = kernel(_chord_py)
 
 
 def _sight_terms_py(
@@ -150,9 +150,7 @@ def _sight_terms_py(
                     out[p, q, 1] += max(above * inv_k * slen, hi)
 
 
-sight_terms_kernel = (
-    njit(cache=True, nogil=True)(_sight_terms_py) if njit is not None else _sight_terms_py
-)
+sight_terms_kernel = kernel(_sight_terms_py)
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from planner_core.model.jit import njit
+from planner_core.model.jit import kernel
 
 
 def _first_crossing_py(f0: float, df: float) -> tuple[float, float]:
@@ -49,7 +49,5 @@ def _cell_ground_py(
     return a0, a1, c * dfx * dfy
 
 
-first_crossing = (
-    njit(cache=True, nogil=True)(_first_crossing_py) if njit is not None else _first_crossing_py
-)
-cell_ground = njit(cache=True, nogil=True)(_cell_ground_py) if njit is not None else _cell_ground_py
+first_crossing = kernel(_first_crossing_py)
+cell_ground = kernel(_cell_ground_py)

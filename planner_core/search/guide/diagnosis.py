@@ -37,7 +37,7 @@ import time
 
 import numpy as np
 
-from planner_core.model.jit import njit
+from planner_core.model.jit import kernel
 from planner_core.model.threats import Cylinder, Sphere
 from planner_core.model.zones import Zone, touches_xy
 from planner_core.problem.scenario import UavProblem
@@ -183,9 +183,7 @@ def _crossings_py(walled: np.ndarray, nx: int, ny: int, goal_cells: np.ndarray) 
     return dist
 
 
-_crossings_kernel = (
-    njit(cache=True, nogil=True)(_crossings_py) if njit is not None else _crossings_py
-)
+_crossings_kernel = kernel(_crossings_py)
 
 
 def _crossings(code: np.ndarray, soft: np.ndarray, lat: Lattice, g_nodes: np.ndarray) -> np.ndarray:

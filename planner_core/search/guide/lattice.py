@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner_core.model.jit import njit
+from planner_core.model.jit import kernel
 from planner_core.search.guide.validity import Margins, World, segment_ok
 
 #: Most layers of the lattice; the layer spacing grows to keep within it.
@@ -414,13 +414,10 @@ def _search_py(
     return best_last, best, expansions
 
 
-if njit is not None:
-    _heap_push = njit(cache=True, nogil=True)(_heap_push)
-    _heap_pop = njit(cache=True, nogil=True)(_heap_pop)
-    _neighbours = njit(cache=True, nogil=True)(_neighbours)
-    search_kernel = njit(cache=True, nogil=True)(_search_py)
-else:  # pragma: no cover
-    search_kernel = _search_py
+_heap_push = kernel(_heap_push)
+_heap_pop = kernel(_heap_pop)
+_neighbours = kernel(_neighbours)
+search_kernel = kernel(_search_py)
 
 
 def _field_py(
@@ -528,7 +525,7 @@ def _field_py(
                     size = _heap_push(keys, vals, size, nd, nb)
 
 
-field_kernel = njit(cache=True, nogil=True)(_field_py) if njit is not None else _field_py
+field_kernel = kernel(_field_py)
 
 
 def distance_field(

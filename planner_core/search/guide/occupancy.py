@@ -32,7 +32,7 @@ import math
 
 import numpy as np
 
-from planner_core.model.jit import njit
+from planner_core.model.jit import kernel
 from planner_core.model.zones import HEADER, offsets, square_near
 from planner_core.search.guide.lattice import Lattice
 from planner_core.search.guide.sight import sight_occupancy
@@ -169,14 +169,10 @@ def _zone_extent_py(
     return lo, hi
 
 
-if njit is not None:
-    _bilinear = njit(cache=True, nogil=True)(_bilinear)
-    _cell_ground_py = njit(cache=True, nogil=True)(_cell_ground_py)
-    _zone_extent = njit(cache=True, nogil=True)(_zone_extent_py)
-    occupancy_kernel = njit(cache=True, nogil=True)(_occupancy_py)
-else:  # pragma: no cover
-    _zone_extent = _zone_extent_py
-    occupancy_kernel = _occupancy_py
+_bilinear = kernel(_bilinear)
+_cell_ground_py = kernel(_cell_ground_py)
+_zone_extent = kernel(_zone_extent_py)
+occupancy_kernel = kernel(_occupancy_py)
 
 
 def occupancy(world: World, lat: Lattice, margins: Margins) -> np.ndarray:

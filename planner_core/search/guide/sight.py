@@ -32,7 +32,7 @@ from planner_core.problem.sight import Sight, _chord
 if TYPE_CHECKING:
     from planner_core.search.guide.lattice import Lattice
 
-from planner_core.model.jit import njit
+from planner_core.model.jit import kernel
 
 #: Index in a world's ``params`` where the line-of-sight block starts.
 SIGHT_OFFSET = 12
@@ -88,9 +88,7 @@ def _segment_sight_ok_py(
     return True
 
 
-segment_sight_ok = (
-    njit(cache=True, nogil=True)(_segment_sight_ok_py) if njit is not None else _segment_sight_ok_py
-)
+segment_sight_ok = kernel(_segment_sight_ok_py)
 
 
 def sight_occupancy(

@@ -28,7 +28,7 @@ import math
 
 import numpy as np
 
-from planner_core.model.jit import njit
+from planner_core.model.jit import kernel
 from planner_core.search.guide.validity import (
     Margins,
     World,
@@ -192,12 +192,8 @@ def _relax_py(
     return alive
 
 
-if njit is not None:
-    _pull_kernel = njit(cache=True, nogil=True)(_pull_py)
-    _relax_kernel = njit(cache=True, nogil=True)(_relax_py)
-else:  # pragma: no cover
-    _pull_kernel = _pull_py
-    _relax_kernel = _relax_py
+_pull_kernel = kernel(_pull_py)
+_relax_kernel = kernel(_relax_py)
 
 
 def _args(world: World, m: Margins, first: Margins, last: Margins) -> tuple[np.ndarray, ...]:

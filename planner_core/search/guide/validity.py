@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner_core.model.jit import njit
+from planner_core.model.jit import kernel
 from planner_core.model.terrain import Terrain
 from planner_core.model.threats import Cylinder, Sphere, ThreatSet
 from planner_core.model.zones import Zone, pack, zones_touch
@@ -205,7 +205,7 @@ def _segment_ok_py(
     return segment_sight_ok(ax, ay, az, ddx, ddy, ddz, heights, params, m_thr)
 
 
-segment_ok = njit(cache=True, nogil=True)(_segment_ok_py) if njit is not None else _segment_ok_py
+segment_ok = kernel(_segment_ok_py)
 
 
 def _path_ok_py(
@@ -236,7 +236,7 @@ def _path_ok_py(
         )
 
 
-path_ok_kernel = njit(cache=True, nogil=True)(_path_ok_py) if njit is not None else _path_ok_py
+path_ok_kernel = kernel(_path_ok_py)
 
 
 def _fan_ok_py(
@@ -263,7 +263,7 @@ def _fan_ok_py(
         )
 
 
-fan_ok_kernel = njit(cache=True, nogil=True)(_fan_ok_py) if njit is not None else _fan_ok_py
+fan_ok_kernel = kernel(_fan_ok_py)
 
 
 def segments_valid(world: World, w: np.ndarray, margins: Margins) -> np.ndarray:

@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from planner_core.model.jit import njit
+from planner_core.model.jit import kernel
 
 #: ``2*pi`` as numpy's ``cos_2pi`` computes it (``2.0 * np.pi``).
 TWO_PI = 2.0 * math.pi
@@ -172,17 +172,10 @@ def _merge_by_cost_py(
                 best_x[q, e] = pool[q, n, e]
 
 
-if njit is not None:
-    _cost_less = njit(cache=True, nogil=True)(_cost_less_py)
-    _stable_order = njit(cache=True, nogil=True)(_stable_order_py)
-    merge_by_cost = njit(cache=True, nogil=True)(_merge_by_cost_py)
-    spiral_factors = njit(cache=True, nogil=True)(_spiral_factors_py)
-    spiral_move = njit(cache=True, nogil=True)(_spiral_move_py)
-else:  # pragma: no cover - numba is a project dependency
-    _cost_less = _cost_less_py
-    _stable_order = _stable_order_py
-    merge_by_cost = _merge_by_cost_py
-    spiral_factors = _spiral_factors_py
-    spiral_move = _spiral_move_py
+_cost_less = kernel(_cost_less_py)
+_stable_order = kernel(_stable_order_py)
+merge_by_cost = kernel(_merge_by_cost_py)
+spiral_factors = kernel(_spiral_factors_py)
+spiral_move = kernel(_spiral_move_py)
 
 __all__ = ["merge_by_cost", "spiral_factors", "spiral_move"]
