@@ -56,6 +56,9 @@ RUN apt-get update \
     && mkdir -p /data/dems \
     && chown uavplan:uavplan /data/dems
 COPY --from=wheel /dist/ /tmp/dist/
+# `uavplan compile` fills numba's cache with every kernel the warm-up, the bench and the
+# examples use. The image has no C compiler, so it builds no ahead-of-time module (it says
+# so): the workers load the kernels once from the cache and fork jobs from there.
 RUN pip install --no-deps /tmp/dist/*.whl \
     && mkdir -p /opt/uavplan/share \
     && mv /tmp/dist/examples /opt/uavplan/share/examples \

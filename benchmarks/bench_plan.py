@@ -11,9 +11,11 @@ Each repeat runs, one after the other (interleaved, so that the machine's load
 hits every variant alike):
 
 - ``python -c "import numpy"``: the floor of any Python process here;
-- ``uavplan plan`` of this checkout, and of ``--baseline`` (another checkout,
-  e.g. the main branch's worktree) if given, each as a fresh process
-  (``python -m planner_core plan``, ``PYTHONPATH`` set to the checkout).
+- ``uavplan plan`` of this checkout, of this checkout with ``UAVPLAN_AOT=0`` (the
+  kernels on numba's JIT and its cache, not the ahead-of-time module of ``uavplan
+  compile``), and of ``--baseline`` (another checkout, e.g. the main branch's
+  worktree) if given, each as a fresh process (``python -m planner_core plan``,
+  ``PYTHONPATH`` set to the checkout).
 
 For every process it records the wall time, the CPU time (user + system, from
 ``getrusage`` of the children) and the planner's own time as the command
@@ -21,7 +23,7 @@ prints it (``planned in X s``: building the scenario, optimizing and checking
 the route). The first repeat also warms the numba cache of each checkout and is
 not counted. Every repeat also runs ``benchmarks/plan_phases.py`` (the same
 command in a process with timers around its phases: imports, parsing and
-validating the mission, building the scenario, loading the numba kernels,
+validating the mission, building the scenario, loading the compiled kernels,
 planning, building and writing the GeoJSON) and the table after the first one
 gives each phase's median CPU and wall seconds, with what is left of the
 process (interpreter start, exit). The machine's load average is printed before and after: on a
@@ -91,9 +93,10 @@ def timed(cmd: list[str], env: dict[str, str], cwd: Path) -> tuple[float, float,
     return wall, cpu, done.stdout
 
 
-def env_for(checkout: Path) -> dict[str, str]:
+def env_for(checkout: Path, **extra: str) -> dict[str, str]:
     env = dict(os.environ)
     env["PYTHONPATH"] = str(checkout)
+    env.update(extra)
     return env
 
 
@@ -112,7 +115,7 @@ def print_phases(runs: list[dict[str, Any]]) -> None:
         wall = statistics.median(r["phases"][name]["wall"] for r in runs)
         note = f" ({calls[name]} calls)" if calls[name] > 1 else ""
         print(f"| {name}{note} | {cpu:.3f} | {wall:.3f} |")
-    counted = [n for n in names if n != "numba load"]  # inside "plan"
+    counted = [n for n in names if n != "kernel load"]  # inside "plan"
     rest_cpu = statistics.median(
         r["process"]["cpu"] - sum(r["phases"][n]["cpu"] for n in counted) for r in runs
     )
@@ -132,9 +135,12 @@ def main() -> None:
     ap.add_argument("--baseline", type=Path, help="another checkout to compare with")
     args = ap.parse_args()
     py = sys.executable
-    variants: dict[str, Path] = {"this": REPO}
+    variants: dict[str, dict[str, str]] = {
+        "this": env_for(REPO),
+        "this, UAVPLAN_AOT=0": env_for(REPO, UAVPLAN_AOT="0"),
+    }
     if args.baseline is not None:
-        variants["baseline"] = args.baseline.resolve()
+        variants["baseline"] = env_for(args.baseline.resolve())
     with tempfile.TemporaryDirectory() as tmp:
         mission = Path(tmp) / "issue21-1uav.json"
         mission.write_text(json.dumps(issue_mission()), encoding="utf-8")
@@ -155,10 +161,10 @@ def main() -> None:
                 report = json.loads(stdout.split("PHASES ", 1)[1])
                 report["process"] = {"wall": wall, "cpu": cpu}
                 phase_runs.append(report)
-            for name, checkout in variants.items():
-                out = Path(tmp) / f"{name}.geojson"
+            for i, (name, env) in enumerate(variants.items()):
+                out = Path(tmp) / f"variant{i}.geojson"
                 cmd = [py, "-m", "planner_core", "plan", str(mission), "-o", str(out)]
-                wall, cpu, stdout = timed([*cmd, "--no-progress"], env_for(checkout), Path(tmp))
+                wall, cpu, stdout = timed([*cmd, "--no-progress"], env, Path(tmp))
                 match = PLANNED.search(stdout)
                 if match is None:
                     raise SystemExit(f"no 'planned in' in the output of {name}:\n{stdout}")
@@ -166,11 +172,13 @@ def main() -> None:
                     rows[name]["wall"].append(wall)
                     rows[name]["cpu"].append(cpu)
                     rows[name]["planner"].append(float(match.group(1)))
-        if "baseline" in variants:
-            a = json.loads((Path(tmp) / "this.geojson").read_text())
-            b = json.loads((Path(tmp) / "baseline.geojson").read_text())
-            same = [f["geometry"] for f in a["features"]] == [f["geometry"] for f in b["features"]]
-            print(f"same routes as the baseline: {same}")
+        routes = [
+            [f["geometry"] for f in json.loads(p.read_text())["features"]]
+            for p in sorted(Path(tmp).glob("variant*.geojson"))
+        ]
+        print(f"same routes in every variant: {all(r == routes[0] for r in routes)}")
+        numba = [r["numba_imported"] for r in phase_runs if "numba_imported" in r]
+        print(f"plan_phases.py: numba imported in {sum(numba)} of {len(numba)} runs")
     print(f"load after {os.getloadavg()}; {args.repeats} repeats, median (min), seconds\n")
     print("| process | wall | CPU (user + sys) | planner's own (wall) | wall - planner |")
     print("|---|---|---|---|---|")
@@ -184,11 +192,13 @@ def main() -> None:
         label = "python -c 'import numpy'" if name == "numpy" else f"uavplan plan ({name})"
         print(f"| {label} | {summary(r['wall'])} | {summary(r['cpu'])} | {planner} | {rest} |")
     print_phases(phase_runs)
-    if "baseline" in variants:
+    for other in variants:
+        if other == "this":
+            continue
         for key in ("wall", "cpu"):
-            ratio = statistics.median(rows["baseline"][key]) / statistics.median(rows["this"][key])
-            print(f"\nbaseline / this, median {key}: {ratio:.2f}x", end="")
-        print()
+            ratio = statistics.median(rows[other][key]) / statistics.median(rows["this"][key])
+            print(f"\n{other} / this, median {key}: {ratio:.2f}x", end="")
+    print()
 
 
 if __name__ == "__main__":

@@ -11,8 +11,10 @@ around its phases (each a function the command calls; nothing else is changed):
   ``plan`` imports when the parser is built);
 - ``parse``: ``load_mission`` (reading the JSON, validating it, the inline grid);
 - ``scenario``: ``build_scenario`` (terrain, threats, frames);
-- ``numba load``: loading the compiled kernels from numba's cache (the first call
-  of each kernel in the process), counted inside the next phase too;
+- ``kernel load``: the first call of each compiled kernel in the process (loading
+  the ahead-of-time module, or numba's dispatcher and its cache where the module
+  has no variant for the call; in a checkout before ``planner_core.model.jit.Kernel``,
+  numba's ``Dispatcher._compile_for_args``), counted inside the next phase too;
 - ``plan``: ``plan_route`` per UAV (guide, optimizer, checks) and
   ``coordinate_plan``;
 - ``geojson``: ``plan_to_geojson`` (building the document) and ``json.dumps``
@@ -69,8 +71,6 @@ def main() -> None:
     gc.enable()
     _add("import", time.perf_counter() - w, time.process_time() - c)
 
-    from numba.core.dispatcher import Dispatcher
-
     import planner_core.pipeline.mission as pm
 
     cli_plan.load_mission = timer("parse", cli_plan.load_mission)
@@ -78,7 +78,16 @@ def main() -> None:
     pm.plan_route = timer("plan", pm.plan_route)
     pm.coordinate_plan = timer("plan", pm.coordinate_plan)
     cli_plan.plan_to_geojson = timer("geojson", cli_plan.plan_to_geojson)
-    Dispatcher._compile_for_args = timer("numba load", Dispatcher._compile_for_args)
+    from planner_core.model import jit
+
+    if hasattr(jit, "Kernel"):
+        jit.Kernel._first_call = timer("kernel load", jit.Kernel._first_call)
+        for k in jit.KERNELS:  # those declared already hold the method of before
+            k._call = k._first_call
+    else:  # a checkout of before the ahead-of-time kernels
+        from numba.core.dispatcher import Dispatcher
+
+        Dispatcher._compile_for_args = timer("kernel load", Dispatcher._compile_for_args)
     real_dumps = json.dumps
     cli_plan.json.dumps = timer("write", real_dumps)  # type: ignore[attr-defined]
     sys.argv = ["uavplan", "plan", mission, "-o", out, "--no-progress", "--workers", "1"]
@@ -93,6 +102,7 @@ def main() -> None:
         "calls": CALLS,
         "cpu_total": time.process_time(),
         "cpu_before_main": _T0_CPU,
+        "numba_imported": "numba" in sys.modules,
     }
     sys.stdout.write("PHASES " + real_dumps(report) + "\n")
     if at_once:

@@ -119,3 +119,27 @@ def test_a_plan_on_the_module_imports_no_numba_and_is_the_jit_plan(tmp_path: Pat
     assert not numba_with
     assert numba_without
     assert routes_with == routes_without
+
+
+def test_without_a_toolchain_compile_says_so_and_leaves_the_kernels_on_the_jit(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import sysconfig
+
+    from planner_core.cli import compile as compile_cmd
+
+    real = sysconfig.get_config_var
+    monkeypatch.setattr(
+        sysconfig, "get_config_var", lambda n: "no-such-cc -pthread" if n == "CC" else real(n)
+    )
+    assert compile_cmd.missing_toolchain() == "no C compiler (no-such-cc)"
+
+    def build(missions: object) -> int:
+        raise RuntimeError(compile_cmd.missing_toolchain())
+
+    monkeypatch.setattr(compile_cmd, "build", build)
+    monkeypatch.setenv("UAVPLAN_AOT", "1")  # run() sets it to 0: restored after the test
+    args = compile_cmd.argparse.Namespace(missions=[], if_missing=False)
+    assert compile_cmd.run(args) == 0
+    err = capsys.readouterr().err
+    assert "not compiled ahead of time" in err and "no-such-cc" in err

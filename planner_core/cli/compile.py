@@ -10,8 +10,9 @@ Python, for each of those types, into the extension module of
 CPU, so that the module runs on any machine of that architecture), and writes the
 table of the types beside it. A variant with a type the table cannot check (anything
 but float64, int64 and bool scalars and aligned arrays of a fixed dtype) is left to
-the JIT. Needs a C compiler and Python's headers (pycc links the module); where the
-build fails it says so, exits 0, and the kernels run on numba's JIT.
+the JIT. Needs a C compiler and Python's headers (pycc links the module); where they
+are missing (the Docker image has neither) or the build fails, it says so, exits 0,
+and the kernels run on numba's JIT, whose cache it has filled.
 Run it again after changing a source of ``planner_core`` (a new fingerprint has no
 module until then).
 """
@@ -23,6 +24,7 @@ import json
 import os
 import shutil
 import sys
+import sysconfig
 import tempfile
 import time
 import warnings
@@ -82,8 +84,19 @@ def exercise(path: Path) -> None:
         raise RuntimeError(f"uavplan plan {path} exited {code}")
 
 
+def missing_toolchain() -> str | None:
+    """What pycc would miss here to link the module (None: a C compiler and Python's headers)."""
+    header = Path(sysconfig.get_paths()["include"]) / "Python.h"
+    if not header.is_file():
+        return f"no Python headers ({header})"
+    compiler = (sysconfig.get_config_var("CC") or "cc").split()[0]
+    if shutil.which(compiler) is None:
+        return f"no C compiler ({compiler})"
+    return None
+
+
 def build(missions: Sequence[Path] = ()) -> int:
-    """Compile and install the module; the number of variants."""
+    """Fill numba's cache, then compile and install the module; the number of variants."""
     from planner_core.evaluation.table6 import load_kernels
     from planner_core.pipeline.warm import warm_up
 
@@ -94,6 +107,9 @@ def build(missions: Sequence[Path] = ()) -> int:
             exercise(path)
         except Exception as exc:  # a mission that cannot be planned here adds no types
             print(f"{path}: not planned ({type(exc).__name__}: {exc})", file=sys.stderr)
+    missing = missing_toolchain()
+    if missing is not None:  # before pycc's half a minute of code generation
+        raise RuntimeError(f"{missing}; numba's cache is compiled")
     variants = exports()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # pycc's pending deprecation
@@ -128,10 +144,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="mission files to plan for two iterations first, so that the kernels are "
         "compiled for the types their plans use",
     )
+    parser.add_argument(
+        "--if-missing",
+        action="store_true",
+        help="do nothing when this version of the sources has its module already",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     """Build the module (always exit 0: without it the kernels run on numba's JIT)."""
+    if args.if_missing and aot.module_path().is_file():
+        print(f"kernels compiled ahead of time already ({aot.module_path()})")
+        return 0
     os.environ["UAVPLAN_AOT"] = "0"  # every kernel on the JIT while the build runs
     t0 = time.perf_counter()
     try:
