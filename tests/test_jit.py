@@ -57,3 +57,18 @@ def test_the_fingerprint_changes_with_any_file_and_only_with_sources(tmp_path: P
     assert changed != first
     shutil.move(tree / "sub" / "helper.py", tree / "helper.py")  # same bytes, moved
     assert jit.fingerprint(tree) not in (first, changed)
+
+
+def test_every_kernel_has_its_own_name() -> None:
+    """The ahead-of-time module's exports and table are keyed by the kernels' names."""
+    import importlib
+    import pkgutil
+
+    import planner_core
+
+    for info in pkgutil.walk_packages(planner_core.__path__, "planner_core."):
+        if "__main__" not in info.name:
+            importlib.import_module(info.name)
+    names = [k.name for k in jit.KERNELS]
+    assert len(names) >= 40
+    assert len(set(names)) == len(names)

@@ -138,7 +138,7 @@ def terrain_terms_numpy(
     max_agl: float,
     lipschitz: float,
 ) -> np.ndarray:
-    """The same as the kernel without numba: (pop, 3).
+    """The kernel's result computed in numpy instead (the tests compare the two): (pop, 3).
 
     Samples in numpy (variable counts via ``np.repeat``); the segments that need
     it are traced with :func:`_segment_exact_py` one by one. ``terrain_sample(x, y)``

@@ -350,7 +350,7 @@ class RouteProblem:
         lim = self.limits
         max_agl = np.inf if lim.max_agl is None else lim.max_agl
         t = self.terrain
-        if terrain_terms_kernel is None:  # pragma: no cover - numba missing
+        if terrain_terms_kernel is None:  # the numpy version (tests compare the two)
             return terrain_terms_numpy(
                 w,
                 t.sample,
@@ -383,7 +383,7 @@ class RouteProblem:
         """Per route (pop, 4): length, pitch excess, turn excess (rad), ceiling excess (m)."""
         lim = self.limits
         ceiling = np.inf if lim.max_altitude is None else lim.max_altitude
-        if geometry_terms_kernel is None:  # pragma: no cover - numba missing
+        if geometry_terms_kernel is None:  # the numpy version (tests compare the two)
             d, h, s = _segment_geometry(w)
             pitch = np.arctan2(np.abs(d[..., 2]), h)
             return np.column_stack(
