@@ -97,7 +97,10 @@ def accepts(args: Sequence[Any]) -> Callable[[tuple[Any, ...]], bool]:
     def accept(values: tuple[Any, ...]) -> bool:
         if len(values) != n:
             return False
-        return all(check(value) for check, value in zip(checks, values, strict=True))
+        for check, value in zip(checks, values, strict=True):  # noqa: SIM110 - all() is 2x slower
+            if not check(value):
+                return False
+        return True
 
     return accept
 
@@ -108,6 +111,9 @@ def entry(name: str, fallback: Callable[..., Any]) -> Callable[..., Any] | None:
     if module is None or name not in table:
         return None
     variants = [(accepts(v["args"]), getattr(module, v["export"])) for v in table[name]]
+    if len(variants) == 1:  # most kernels: one test, no loop
+        ((accept, compiled),) = variants
+        return lambda *args: compiled(*args) if accept(args) else fallback(*args)
 
     def call(*args: Any) -> Any:
         for accept, compiled in variants:
