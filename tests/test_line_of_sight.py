@@ -312,6 +312,20 @@ def test_no_guide_names_a_line_of_sight_radar() -> None:
     assert "ridge-radar" in out.constraint
 
 
+def test_the_guide_s_route_is_reported_against_the_line_of_sight_radar() -> None:
+    """The guide's report (a replan keeps it as it is) says what the radar sees."""
+    from planner_core.search.guide.planner import plan_guide
+    from planner_core.search.guide.results import GuideRoute
+
+    sc = build_scenario(parse_mission(_example()))
+    out = plan_guide(sc.uavs[0])
+    assert isinstance(out, GuideRoute)
+    assert [e.name for e in out.report.exposure] == ["ridge-radar"]
+    assert not out.report.exposure[0].seen
+    assert out.report.feasible
+    assert "threat:ridge-radar" in [c.name for c in out.report.checks]
+
+
 def test_example_plan_is_unseen_and_shorter_than_around_the_full_dome() -> None:
     doc = _example()
     doc["planner"]["iterations"] = 300

@@ -152,6 +152,43 @@ def test_popup_sam_keeps_the_common_arrival_and_the_unchanged_routes(
     assert [t["name"] for t in out["mission"]["threats"]] == ["radar1", "popup"]
 
 
+def test_a_popup_line_of_sight_radar_is_avoided_by_a_section(
+    slack_parent: dict[str, Any],
+) -> None:
+    """Only the part of uav2's remainder that the new radar sees is planned again."""
+    radar = {
+        **POPUP,
+        "kind": "radar",
+        "name": "popup-los",
+        "center": [12000.0, 10000.0, 450.0],  # 250 m above the ground there
+        "line_of_sight": True,
+    }
+    out = _replan(slack_parent, add_threats=[radar])
+    routes = _routes(out)
+    r2 = routes["uav2"]
+    assert r2["feasibility"]["feasible"], r2["feasibility"]
+    checks = {c["name"]: c for c in r2["feasibility"]["checks"]}
+    assert checks["threat:popup-los"]["holds"]
+    assert r2["replan"]["route"] == "section", r2["replan"]
+    # the old remainder was seen by the radar (so it could not be kept) ...
+    child = replan_from_plan(
+        slack_parent, ReplanRequest.model_validate({"at_s": AT_S, "add_threats": [radar]}), "p"
+    )
+    from planner_core.problem.scenario import build_scenario
+
+    scenario = build_scenario(child)
+    old = np.array(next(r for r in child.replan.routes if r.id == "uav2").remaining)
+    seen = scenario.sight.seen_segments(old)
+    assert seen.any() and not seen.all()
+    # ... and the section spans every seen segment, the rest of it is kept
+    cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(old, axis=0), axis=1))])
+    lo, hi = r2["replan"]["section_m"]
+    first, last = np.flatnonzero(seen)[[0, -1]]
+    assert lo <= cum[first] + 1e-6 and hi >= cum[last + 1] - 1e-6
+    np.testing.assert_allclose(r2["waypoints_frame"][-1], old[-1], atol=1e-6)
+    assert routes["uav1"]["replan"] == {"route": "kept"}
+
+
 def test_an_unreachable_arrival_is_said_and_the_parents_pattern_used(
     tight_parent: dict[str, Any],
 ) -> None:

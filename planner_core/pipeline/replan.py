@@ -269,15 +269,22 @@ def _coordination(
 
 
 def _section_bounds(w: np.ndarray, scenario: Scenario, margin: int) -> tuple[int, int] | None:
-    """Vertices ``(a, b)`` around every segment of ``w`` that meets a threat (None: none does)."""
-    if not len(scenario.threats):
+    """Vertices ``(a, b)`` around every segment of ``w`` that a threat rules out (None: none).
+
+    A segment is ruled out when it meets a sphere, a cylinder or a zone, or when a
+    line-of-sight radar sees it (as the feasibility report would say of it alone).
+    """
+    bad = np.zeros(w.shape[0] - 1, dtype=bool)
+    if len(scenario.threats):
+        clear = scenario.threats.clearance(w[:-1], w[1:])  # (n_seg, T)
+        bad |= (clear < -CLEARANCE_TOLERANCE_M).any(axis=1)
+    if scenario.sight is not None and len(scenario.sight):
+        bad |= scenario.sight.seen_segments(w)
+    hits = np.flatnonzero(bad)
+    if hits.size == 0:
         return None
-    clear = scenario.threats.clearance(w[:-1], w[1:])  # (n_seg, T)
-    bad = np.flatnonzero((clear < -CLEARANCE_TOLERANCE_M).any(axis=1))
-    if bad.size == 0:
-        return None
-    a = max(0, int(bad[0]) - margin)
-    b = min(w.shape[0] - 1, int(bad[-1]) + 1 + margin)
+    a = max(0, int(hits[0]) - margin)
+    b = min(w.shape[0] - 1, int(hits[-1]) + 1 + margin)
     return a, b
 
 

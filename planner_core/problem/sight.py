@@ -265,6 +265,17 @@ class Sight:
             )
         return tuple(out)
 
+    def seen_segments(self, w: np.ndarray) -> np.ndarray:
+        """Whether some radar sees each segment of the route ``w`` (n, 3): (n - 1,) bool.
+
+        A segment is seen when the report would say so of it alone (:meth:`exposures`).
+        """
+        w = np.asarray(w, dtype=float)
+        return np.array(
+            [any(e.seen for e in self.exposures(w[i : i + 2])) for i in range(len(w) - 1)],
+            dtype=bool,
+        )
+
 
 def sight_threat_names(mission: Mission) -> list[tuple[int, str]]:
     """``(index, name)`` of the mission's line-of-sight threats (default names as elsewhere)."""

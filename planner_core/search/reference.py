@@ -400,7 +400,7 @@ def _dense_route(
         _vertex_bounds(xy, band, None),
     )
     w = np.column_stack([xy, z])
-    return w, feasibility_report(w, prob.terrain, prob.threats, prob.limits)
+    return w, feasibility_report(w, prob.terrain, prob.threats, prob.limits, sight=prob.sight)
 
 
 def _initial_margins(discs: list[Disc], gap: float) -> np.ndarray:

@@ -292,7 +292,7 @@ def plan_guide(
                 candidates.append(("discs", wd))
     best: tuple[float, str, np.ndarray] | None = None
     for method, w in candidates:
-        rep = feasibility_report(w, prob.terrain, prob.threats, prob.limits)
+        rep = feasibility_report(w, prob.terrain, prob.threats, prob.limits, sight=prob.sight)
         wrong = [v for v in rep.violated if v != "range"]  # the range is judged below
         if wrong:  # a construction bug: never hand it out
             details[f"rejected_{method}"] = ", ".join(wrong)
@@ -301,7 +301,7 @@ def plan_guide(
             best = (rep.length_m, method, w)
     seconds = time.perf_counter() - t0
     if best is not None and 2.0 * best[0] <= prob.limits.max_range:
-        rep = feasibility_report(best[2], prob.terrain, prob.threats, prob.limits)
+        rep = feasibility_report(best[2], prob.terrain, prob.threats, prob.limits, sight=prob.sight)
         return GuideRoute(best[2], rep, best[1], seconds, details)
     return diagnose(
         up,
