@@ -38,6 +38,8 @@ if TYPE_CHECKING:  # the queue builds JobSnapshots: it imports this module
 
 MissionState = Literal["accepted", "running", "successful", "failed", "dismissed"]
 UavState = Literal["accepted", "running", "stalled", "successful", "failed", "dismissed"]
+#: The states a mission never leaves.
+FINAL_STATES: frozenset[str] = frozenset({"successful", "failed", "dismissed"})
 
 #: Share of the overall progress that the UAV jobs make up; coordination is the rest.
 UAV_SHARE = 95

@@ -14,8 +14,9 @@ The package needs only httpx, pydantic, geojson-pydantic and tqdm (for the
 command line); it imports nothing of the service.
 """
 
+from typing import TYPE_CHECKING, Any
+
 from planner_client._core import AUTO, RetryPolicy, new_idempotency_key
-from planner_client.aio import AsyncClient
 from planner_client.client import Client
 from planner_client.errors import (
     ApiError,
@@ -40,9 +41,26 @@ from planner_client.models import (
     MissionList,
     MissionStatus,
     MissionSummary,
-    Plan,
     UavProgress,
 )
+
+if TYPE_CHECKING:
+    from planner_client.aio import AsyncClient
+    from planner_client.plan import Plan
+
+
+def __getattr__(name: str) -> Any:
+    """``AsyncClient`` and ``Plan``, imported on first use (asyncio, geojson-pydantic)."""
+    if name == "AsyncClient":
+        from planner_client.aio import AsyncClient
+
+        return AsyncClient
+    if name == "Plan":
+        from planner_client.plan import Plan
+
+        return Plan
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "AUTO",

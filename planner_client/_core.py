@@ -24,7 +24,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from email.utils import parsedate_to_datetime
 from pathlib import Path
-from typing import Any, Generic, TypeVar
+from typing import TYPE_CHECKING, Any, Generic, TypeVar
 from urllib.parse import quote
 
 import httpx
@@ -45,6 +45,9 @@ from planner_client.errors import (
     ValidationError,
 )
 from planner_client.models import Dem, MissionList, MissionStatus
+
+if TYPE_CHECKING:
+    from planner_client.plan import Plan
 
 T = TypeVar("T")
 
@@ -309,6 +312,29 @@ def status_call(mission_id: str) -> Call[MissionStatus]:
     return Call("GET", f"/v1/missions/{_seg(mission_id, 'id')}", read_status)
 
 
+def read_waited(response: httpx.Response) -> tuple[MissionStatus, bool]:
+    """The status, and whether the service held the request for a change (``wait``)."""
+    applied = preferences(response.headers.get("Preference-Applied"))
+    return read_status(response), "wait" in applied
+
+
+def wait_call(mission_id: str, seconds: int) -> Call[tuple[MissionStatus, bool]]:
+    """The status, asking the service to answer at a change within ``seconds`` (0: at once).
+
+    ``Prefer: wait=N`` (RFC 7240): a service that honours it answers when the
+    mission's status changes or it ends, at the latest after ``N`` seconds, and says
+    so in ``Preference-Applied``; one that does not answers at once.
+    """
+    headers = {"Prefer": f"wait={seconds}"} if seconds > 0 else None
+    return Call("GET", f"/v1/missions/{_seg(mission_id, 'id')}", read_waited, headers=headers)
+
+
+def preferences(header: str | None) -> set[str]:
+    """The preference names (lower case) of a ``Prefer`` or ``Preference-Applied`` header."""
+    names = (part.split(";", 1)[0].split("=", 1)[0] for part in (header or "").split(","))
+    return {name.strip().lower() for name in names if name.strip()}
+
+
 def plan_call(mission_id: str) -> Call[Any]:
     return Call("GET", f"/v1/missions/{_seg(mission_id, 'id')}/plan", read_json)
 
@@ -371,13 +397,20 @@ def base_headers(api_key: str) -> dict[str, str]:
 
 
 # -- waiting -----------------------------------------------------------------------------------
+#: The longest a poll asks the service to wait for a change (``Prefer: wait``), seconds.
+LONG_POLL_S = 10
+
+
 @dataclass
 class Waiter:
     """The polling schedule and the outcome of ``wait``.
 
     The interval starts at ``poll_interval`` and grows by ``backoff`` after
     every poll that shows no change (status and progress), up to
-    ``max_interval``; any change brings it back to ``poll_interval``.
+    ``max_interval``; any change brings it back to ``poll_interval``. Each poll
+    asks the service to hold it until a change (:func:`wait_call`, up to
+    :data:`LONG_POLL_S`); after an answer the service held, the next poll follows at
+    once (the service paced it), so a client learns of the end as it happens.
     """
 
     timeout: float
@@ -401,15 +434,36 @@ class Waiter:
             raise ValueError(f"backoff: must be >= 1, got {self.backoff!r}")
         self.interval = self.poll_interval
 
-    def next_sleep(self, status: MissionStatus, remaining: float) -> float:
-        """Seconds to sleep before the next poll (never past the deadline)."""
+    def ask(self, remaining: float, read_timeout: float | None) -> int:
+        """Whole seconds the next poll asks the service to wait (within both limits)."""
+        limit = min(float(LONG_POLL_S), remaining)
+        if read_timeout is not None:
+            limit = min(limit, read_timeout - 1.0)  # the answer comes before the timeout
+        return max(0, int(limit))
+
+    def next_sleep(self, status: MissionStatus, remaining: float, waited: bool = False) -> float:
+        """Seconds to sleep before the next poll (never past the deadline).
+
+        ``waited``: the service held the poll until a change or its wait ended.
+        """
         seen = (status.status, status.progress)
+        if waited:
+            self.interval = self.poll_interval
+            self.last = seen
+            return 0.0
         if self.last is not None and seen == self.last:
             self.interval = min(self.max_interval, self.interval * self.backoff)
         else:
             self.interval = self.poll_interval
         self.last = seen
         return max(0.0, min(self.interval, remaining))
+
+
+def plan_model() -> type[Plan]:
+    """:class:`planner_client.plan.Plan`, imported on first use (geojson-pydantic)."""
+    from planner_client.plan import Plan
+
+    return Plan
 
 
 def outcome(status: MissionStatus) -> MissionStatus | None:

@@ -16,14 +16,17 @@ import time
 from collections.abc import AsyncIterator, Awaitable, Callable, Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
-from typing import Any, Literal, TypeVar, overload
+from typing import TYPE_CHECKING, Any, Literal, TypeVar, overload
 
 import httpx
 
 from planner_client import _core
 from planner_client._core import RETRYABLE_ERRORS, Call, RetryPolicy, Waiter
 from planner_client.errors import WaitTimeout
-from planner_client.models import Dem, MissionList, MissionStatus, MissionSummary, Plan
+from planner_client.models import Dem, MissionList, MissionStatus, MissionSummary
+
+if TYPE_CHECKING:
+    from planner_client.plan import Plan
 
 T = TypeVar("T")
 
@@ -117,7 +120,8 @@ class AsyncClient:
         waiter = Waiter(timeout, poll_interval, max_interval, backoff)
         deadline = self._clock() + timeout
         while True:
-            st = await self.status(id)
+            ask = waiter.ask(deadline - self._clock(), self._http.timeout.read)
+            st, waited = await self._send(_core.wait_call(id, ask))
             if progress is not None:
                 result = progress(st)
                 if inspect.isawaitable(result):
@@ -127,7 +131,7 @@ class AsyncClient:
             remaining = deadline - self._clock()
             if remaining <= 0:
                 raise WaitTimeout(timeout, st)
-            await self._sleep(waiter.next_sleep(st, remaining))
+            await self._sleep(waiter.next_sleep(st, remaining, waited))
 
     @overload
     async def plan(self, id: str, *, model: Literal[False] = False) -> dict[str, Any]: ...
@@ -136,7 +140,7 @@ class AsyncClient:
     async def plan(self, id: str, *, model: bool = False) -> dict[str, Any] | Plan:
         """The coordinated plan as a GeoJSON dict, or as a :class:`Plan`."""
         doc = await self._send(_core.plan_call(id))
-        return Plan.model_validate(doc) if model else doc
+        return _core.plan_model().model_validate(doc) if model else doc
 
     async def export_qgc(self, id: str, uav_id: str) -> dict[str, Any]:
         """One UAV's route as a QGroundControl ``.plan`` document."""

@@ -14,14 +14,17 @@ import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
-from typing import Any, Literal, TypeVar, overload
+from typing import TYPE_CHECKING, Any, Literal, TypeVar, overload
 
 import httpx
 
 from planner_client import _core
 from planner_client._core import RETRYABLE_ERRORS, Call, RetryPolicy, Waiter
 from planner_client.errors import WaitTimeout
-from planner_client.models import Dem, MissionList, MissionStatus, MissionSummary, Plan
+from planner_client.models import Dem, MissionList, MissionStatus, MissionSummary
+
+if TYPE_CHECKING:
+    from planner_client.plan import Plan
 
 T = TypeVar("T")
 
@@ -182,7 +185,8 @@ class Client:
         waiter = Waiter(timeout, poll_interval, max_interval, backoff)
         deadline = self._clock() + timeout
         while True:
-            st = self.status(id)
+            ask = waiter.ask(deadline - self._clock(), self._http.timeout.read)
+            st, waited = self._send(_core.wait_call(id, ask))
             if progress is not None:
                 progress(st)
             if (done := _core.outcome(st)) is not None:
@@ -190,7 +194,7 @@ class Client:
             remaining = deadline - self._clock()
             if remaining <= 0:
                 raise WaitTimeout(timeout, st)
-            self._sleep(waiter.next_sleep(st, remaining))
+            self._sleep(waiter.next_sleep(st, remaining, waited))
 
     @overload
     def plan(self, id: str, *, model: Literal[False] = False) -> dict[str, Any]: ...
@@ -206,7 +210,7 @@ class Client:
             (not yet), ``failed`` (``reason``) or ``dismissed``.
         """
         doc = self._send(_core.plan_call(id))
-        return Plan.model_validate(doc) if model else doc
+        return _core.plan_model().model_validate(doc) if model else doc
 
     def export_qgc(self, id: str, uav_id: str) -> dict[str, Any]:
         """One UAV's route as a QGroundControl ``.plan`` document (write it with ``json.dump``)."""

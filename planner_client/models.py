@@ -1,9 +1,8 @@
 """What the service answers, as pydantic models (the client's own copy of the API's schemas).
 
 They ignore members they do not know, so a newer service does not break an
-older client. The plan comes as a dict, or as :class:`Plan`, a geojson-pydantic
-``FeatureCollection`` that keeps the plan's foreign members (``coordination``,
-``seed``, ``frame``, ``mission``...).
+older client. The plan comes as a dict, or as :class:`planner_client.plan.Plan`
+(imported on first use: geojson-pydantic is a fifth of a command's start).
 """
 
 from __future__ import annotations
@@ -11,8 +10,6 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Any, Literal
 
-from geojson_pydantic import Feature, FeatureCollection
-from geojson_pydantic.geometries import Geometry
 from pydantic import BaseModel, ConfigDict
 
 MissionStatusCode = Literal["accepted", "running", "successful", "failed", "dismissed"]
@@ -105,18 +102,10 @@ class Dem(_Answer):
     modified: datetime
 
 
-class Plan(FeatureCollection[Feature[Geometry, dict[str, Any]]]):
-    """The coordinated plan: RFC 7946 features plus the plan's foreign members.
+def __getattr__(name: str) -> Any:
+    """``Plan`` from :mod:`planner_client.plan` (geojson-pydantic, imported on first use)."""
+    if name == "Plan":
+        from planner_client.plan import Plan
 
-    ``coordination`` and ``seed`` are typed fields; the others (``frame``,
-    ``altitude``, ``mission``, ...) are in ``model_extra``.
-    """
-
-    model_config = ConfigDict(extra="allow")
-
-    coordination: dict[str, Any] | None = None
-    seed: int | None = None
-
-    def routes(self) -> list[Feature[Geometry, dict[str, Any]]]:
-        """The route features (``properties.kind == "route"``), in the mission's UAV order."""
-        return [f for f in self.features if (f.properties or {}).get("kind") == "route"]
+        return Plan
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

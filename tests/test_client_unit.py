@@ -30,6 +30,7 @@ from planner_client import (
     Unauthorized,
     ValidationError,
     WaitTimeout,
+    _core,
 )
 from planner_client import cli as client_cli
 from planner_core.cli.main import main as uavplan
@@ -414,6 +415,38 @@ def test_wait_backs_off_while_nothing_changes_and_reports_every_poll() -> None:
     assert final.status == "successful" and final.done
     assert seen == [(d["status"], d["progress"]) for d in docs]
     assert t.sleeps == [1.0, 1.0, 2.0, 3.0, 1.0]  # grows 1, 2, capped at 3; a change resets it
+
+
+def test_wait_asks_the_service_to_hold_each_poll_and_sleeps_only_when_it_did_not() -> None:
+    held = {"Preference-Applied": "wait=10"}
+    t = FakeTime()
+    script = Script(
+        ok(status_doc("running", 10), headers=held),
+        ok(status_doc("running", 10), headers=held),  # its wait ran out: no change
+        ok(status_doc("running", 40)),  # a service that ignores the preference
+        ok(status_doc("successful", 100), headers=held),
+    )
+    client = Client(
+        "http://planner.test", KEY, transport=httpx.MockTransport(script),
+        sleep=t.sleep, clock=t.clock, timeout=6.0,
+    )  # fmt: skip
+    final = client.wait(MID, timeout=60, poll_interval=0.25)
+    assert final.status == "successful"
+    # every poll asks for a wait below the client's own read timeout (6 s), ...
+    assert [r.headers.get("Prefer") for r in script.requests] == ["wait=5"] * 4
+    # ... and only the answer the service did not hold is followed by a sleep
+    assert t.sleeps == [0.0, 0.0, 0.25]
+
+
+def test_a_poll_never_asks_for_a_wait_past_the_deadline() -> None:
+    waiter = _core.Waiter(timeout=60.0, poll_interval=1.0, max_interval=5.0, backoff=1.5)
+    assert waiter.ask(remaining=100.0, read_timeout=30.0) == _core.LONG_POLL_S
+    assert waiter.ask(remaining=3.7, read_timeout=30.0) == 3
+    assert waiter.ask(remaining=100.0, read_timeout=1.5) == 0  # no room under the timeout
+    assert waiter.ask(remaining=100.0, read_timeout=None) == _core.LONG_POLL_S
+    assert waiter.ask(remaining=0.5, read_timeout=None) == 0
+    assert _core.wait_call(MID, 0).headers is None
+    assert _core.preferences("wait=10 , respond-async;x=1") == {"wait", "respond-async"}
 
 
 def test_wait_raises_mission_failed_with_the_reason() -> None:

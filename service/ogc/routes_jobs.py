@@ -28,6 +28,7 @@ from service.ogc.schemas import ExecuteRequest, JobList, OgcExceptionOut, Status
 from service.ogc.status_info import ogc_status, status_info
 from service.ogc.submit import create_job
 from service.ogc.urls import base_url, ogc_url
+from service.prefer import preferences
 
 router = APIRouter(tags=["OGC API - Processes"])
 
@@ -46,11 +47,6 @@ ERRORS: dict[int | str, dict[str, Any]] = {
     404: _problem("no such job (for this API key)"),
     503: _problem("Redis is unreachable"),
 }
-
-
-def _wants_async(prefer: str | None) -> bool:
-    tokens = {t.strip().lower() for part in (prefer or "").split(",") for t in part.split(";")}
-    return "respond-async" in tokens
 
 
 @router.post(
@@ -91,7 +87,7 @@ def execute(
     record = create_job(mission, options, owner, jobs, idempotency_key).record
     view = read_view(record, jobs)
     response.headers["Location"] = ogc_url(request, f"/jobs/{record.id}")
-    if _wants_async(prefer):
+    if "respond-async" in preferences(prefer):
         response.headers["Preference-Applied"] = "respond-async"
     return status_info(base_url(request), view, options.results_type)
 

@@ -8,15 +8,17 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Body, Query, Request, Response
+from fastapi import APIRouter, Body, Header, Query, Request, Response
+from starlette.concurrency import run_in_threadpool
 
 from jobs.dismissal import dismiss
 from jobs.replanning import submit_replan
-from jobs.status import read_status
+from jobs.status import FINAL_STATES, read_status
 from jobs.submission import submit
 from planner_core.model.mission import Mission, ReplanRequest
 from service.deps import IdempotencyKeyDep, JobsDep, OwnerDep, SubmitterDep
 from service.examples import EXAMPLE_MISSION
+from service.prefer import MAX_WAIT_S, wait_for_change, wait_seconds
 from service.routers.plans import NOT_READY, plan_or_409
 from service.schemas import (
     Link,
@@ -167,15 +169,38 @@ def list_missions(
 
 
 @router.get("/{mission_id}", response_model=MissionStatusOut, summary="Status", responses=ERRORS)
-def get_mission(
+async def get_mission(
     request: Request,
+    response: Response,
     mission_id: str,
     owner: OwnerDep,
     jobs: JobsDep,
+    prefer: Annotated[
+        str | None,
+        Header(
+            alias="Prefer",
+            description=f"`wait=N` (seconds, at most {MAX_WAIT_S}): answer when the status "
+            "changes or the mission ends, at the latest after N seconds "
+            "(`Preference-Applied: wait=N`)",
+        ),
+    ] = None,
 ) -> MissionStatusOut:
-    """Status, progress per UAV and overall, times, the reason of a failure, links."""
-    record = owned(jobs.store, mission_id, owner)
-    return status_out(request, record, read_status(record, jobs))
+    """Status, progress per UAV and overall, times, the reason of a failure, links.
+
+    With ``Prefer: wait=N`` the answer waits for a change (``service/prefer.py``).
+    """
+    record = await run_in_threadpool(owned, jobs.store, mission_id, owner)
+    status = await run_in_threadpool(read_status, record, jobs)
+    seconds = wait_seconds(prefer)
+    if seconds:
+        status = await wait_for_change(
+            lambda: run_in_threadpool(read_status, record, jobs),
+            status,
+            seconds,
+            lambda st: st.status in FINAL_STATES,
+        )
+        response.headers["Preference-Applied"] = f"wait={seconds}"
+    return status_out(request, record, status)
 
 
 @router.delete(

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import itertools
 import json
+import time
 import zlib
 from typing import Any
 
@@ -257,3 +259,31 @@ def test_listing_is_newest_first_and_paginated(stack: Any, small_doc: Any) -> No
         assert page2["missions"][0]["id"] == ids[0]
         for mid in ids:
             stack.wait(c, mid, {"successful"})
+
+
+def test_a_status_request_that_prefers_to_wait_answers_at_each_change(
+    stack: Any, small_doc: Any
+) -> None:
+    answers: list[tuple[dict[str, Any], float]] = []
+    with stack.client() as c:
+        mid = c.post("/v1/missions", json=small_doc).json()["id"]
+        url = f"/v1/missions/{mid}"
+        give_up = time.monotonic() + 90
+        while not answers or answers[-1][0]["status"] not in ("successful", "failed"):
+            assert time.monotonic() < give_up, answers[-1:]
+            t0 = time.monotonic()
+            r = c.get(url, headers={"Prefer": "wait=5"})
+            assert r.status_code == 200, r.text
+            assert r.headers["Preference-Applied"] == "wait=5"
+            answers.append((r.json(), time.monotonic() - t0))
+        assert answers[-1][0]["status"] == "successful"
+        # each answer was held until the status changed, or for the whole 5 s
+        for (before, _), (after, took) in itertools.pairwise(answers):
+            assert after != before or took >= 4.9, (before, after, took)
+        assert any(took > 0.04 for _, took in answers[1:])  # it did hold some of them
+        # an ended mission is answered at once; a wait it cannot read is no preference
+        t0 = time.monotonic()
+        r = c.get(url, headers={"Prefer": "wait=5"})
+        assert time.monotonic() - t0 < 2.5 and r.json()["status"] == "successful"
+        r = c.get(url, headers={"Prefer": "wait=soon"})
+        assert r.status_code == 200 and "Preference-Applied" not in r.headers
