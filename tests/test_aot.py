@@ -52,7 +52,9 @@ def test_arrays_are_checked_for_dtype_rank_layout_and_writability() -> None:
 def test_the_module_of_this_version_is_built() -> None:
     """scripts/bootstrap runs ``uavplan compile``; a failed build fails here."""
     assert aot.module_path().is_file(), "run: python -m planner_core compile examples/*.json"
-    table = json.loads((aot.folder() / aot.TABLE).read_text())
+    built = json.loads((aot.folder() / aot.TABLE).read_text())
+    assert built["numpy"] == np.__version__
+    table = built["kernels"]
     for name in (
         "planner_core.problem.kernels._segment_exact_py",
         "planner_core.problem.kernels._terrain_terms_py",
@@ -143,3 +145,22 @@ def test_without_a_toolchain_compile_says_so_and_leaves_the_kernels_on_the_jit(
     assert compile_cmd.run(args) == 0
     err = capsys.readouterr().err
     assert "not compiled ahead of time" in err and "no-such-cc" in err
+
+
+def test_a_module_built_against_another_numpy_is_not_used(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """Its C interface may differ: the kernels run on the JIT instead of failing."""
+    target = tmp_path / "aot"
+    target.mkdir()
+    (target / aot.TABLE).write_text(json.dumps({"numpy": "0.0.0", "kernels": {"k": []}}))
+    (target / aot.module_path().name).write_bytes(b"not a shared object")
+    monkeypatch.setattr(aot, "folder", lambda: target)
+    aot._loaded.cache_clear()
+    try:
+        assert aot._loaded() == (None, {})
+        (target / aot.TABLE).write_text(json.dumps({"numpy": np.__version__, "kernels": {}}))
+        aot._loaded.cache_clear()
+        assert aot._loaded() == (None, {})  # a file that does not load as a module
+    finally:
+        aot._loaded.cache_clear()

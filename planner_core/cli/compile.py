@@ -32,6 +32,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from planner_core.model import aot, jit
 
 
@@ -126,7 +128,7 @@ def build(missions: Sequence[Path] = ()) -> int:
             table.setdefault(name, []).append({"export": export, "args": kinds})
         cc.compile()
         with open(os.path.join(staging, aot.TABLE), "w", encoding="utf-8") as f:
-            json.dump(table, f, indent=1, sort_keys=True)
+            json.dump({"numpy": np.__version__, "kernels": table}, f, indent=1, sort_keys=True)
         shutil.rmtree(target, ignore_errors=True)
         os.replace(staging, target)
     finally:

@@ -33,7 +33,8 @@ from planner_core.model.jit import cache_folder
 
 #: The extension module's name (its ``PyInit_`` symbol).
 MODULE = "uavplan_kernels"
-#: The table beside it: kernel name -> list of {"export": name, "args": [type, ...]}.
+#: The table beside it: {"numpy": the version the module was built against, "kernels":
+#: kernel name -> list of {"export": name, "args": [type, ...]}}.
 TABLE = "signatures.json"
 #: Scalar types of the table and the Python types that numba types as them.
 SCALARS: dict[str, tuple[type, ...]] = {
@@ -60,15 +61,26 @@ def enabled() -> bool:
 
 @functools.cache
 def _loaded() -> tuple[ModuleType | None, dict[str, list[dict[str, Any]]]]:
-    path, table = module_path(), folder() / TABLE
-    if not (enabled() and path.is_file() and table.is_file()):
+    """The module and its kernels' table; (None, {}) when there is none to use.
+
+    None too when it was built against another numpy (its C interface) or does not
+    load: the kernels then run on the JIT, never fail for the module.
+    """
+    path, table_path = module_path(), folder() / TABLE
+    if not (enabled() and path.is_file() and table_path.is_file()):
+        return None, {}
+    table = json.loads(table_path.read_text(encoding="utf-8"))
+    if table.get("numpy") != np.__version__:
         return None, {}
     spec = importlib.util.spec_from_file_location(MODULE, path)
     if spec is None or spec.loader is None:  # pragma: no cover - a file of that suffix
         return None, {}
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module, json.loads(table.read_text(encoding="utf-8"))
+    try:
+        module = importlib.util.module_from_spec(spec)  # loads the shared object
+        spec.loader.exec_module(module)
+    except (ImportError, OSError):  # a broken or foreign build: the JIT instead
+        return None, {}
+    return module, table["kernels"]
 
 
 def _check(kind: str | dict[str, Any]) -> Callable[[Any], bool]:

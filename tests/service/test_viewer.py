@@ -546,3 +546,41 @@ def test_airspace_zones_in_a_real_browser(stack: Any, browser: Any) -> None:
     assert out["zones"] == [{"name": "ed1", "rings": [ring], "limits": "30.48 m AGL - unlimited"}]
     assert out["paths"] == [["ctr", 2, "ctr: airspace zone, 0 m AGL - 1200 m MSL"]]
     assert out["circles"] == 1
+
+
+def test_a_line_of_sight_radar_s_seen_area_in_a_real_browser(stack: Any, browser: Any) -> None:
+    """A real plan of the masked valley: the viewer draws the radar's seen area it carries."""
+    from planner_core.model.mission import load_mission
+    from planner_core.outputs.geojson import plan_to_geojson
+    from planner_core.pipeline.mission import Overrides, plan_mission
+
+    example = EXAMPLES / "masked-valley.json"
+    plan = plan_mission(
+        load_mission(example), example.parent, overrides=Overrides(None, 0, 20, None), workers=1
+    )
+    doc = json.loads(json.dumps(plan_to_geojson(plan)))
+    radar = next(f["properties"] for f in doc["features"] if f["properties"].get("coverage_frame"))
+    d = browser
+    d.get(f"{stack.base_url}/viewer/")
+    out = d.execute_async_script(
+        """
+        const [plan, done] = arguments;
+        Promise.all([import('./map.js'), import('./plan.js')]).then(([m, p]) => {
+          const parsed = p.readPlan(plan);
+          m.drawMap({ plan: parsed, order: parsed.routes.map((r) => r.uav) });
+          const polys = [...document.querySelectorAll('#threats polygon.coverage')];
+          const points = (e) => e.getAttribute('points').split(' ').length;
+          done({ polys: polys.map((e) => [e.dataset.name, points(e),
+                                          e.querySelector('title').textContent]),
+                 routes: parsed.routes.length });
+        }).catch((e) => done({ error: String(e) }));
+        """,
+        doc,
+    )
+    assert "error" not in out, out
+    assert out["routes"] == 1
+    rings = radar["coverage_frame"]
+    assert rings, radar
+    assert [(n, k) for n, k, _ in out["polys"]] == [(radar["name"], len(r)) for r in rings]
+    for _, _, title in out["polys"]:
+        assert title.startswith(f"{radar['name']}: seen at ") and title.endswith("(line of sight)")
