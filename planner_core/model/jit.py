@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import gc
 import hashlib
 import os
 import shutil
@@ -83,12 +84,17 @@ def cache_folder() -> Path:
 @functools.cache
 def numba_module() -> ModuleType | None:
     """numba, imported on first need and caching into :func:`cache_folder`; None without it."""
+    collecting = gc.isenabled()
+    gc.disable()  # a large import that frees little: no collections meanwhile (0.3 s of a plan)
     try:  # numba is a hard dependency, but keep the library importable without it
         import numba
         from numba.core import types
         from numba.extending import typeof_impl
     except ImportError:  # pragma: no cover - exercised only where numba is missing
         return None
+    finally:
+        if collecting:
+            gc.enable()
     numba.config.CACHE_DIR = str(cache_folder())
     typeof_impl.register(Kernel)(lambda kernel, _c: types.Dispatcher(kernel.dispatcher))
     return numba
