@@ -56,8 +56,8 @@ def describe(ty: Any) -> str | dict[str, Any] | None:
     return None
 
 
-def exports() -> list[tuple[str, str, Any, list[Any], jit.Kernel]]:
-    """(kernel name, export name, signature, table types, kernel) of every variant."""
+def exports() -> list[tuple[jit.Kernel, str, Any, list[Any]]]:
+    """(kernel, export name, signature, table types) of every variant."""
     out = []
     for kernel in jit.KERNELS:
         if not kernel.called or kernel.dispatcher is None:
@@ -68,7 +68,7 @@ def exports() -> list[tuple[str, str, Any, list[Any], jit.Kernel]]:
                 continue
             signature = kernel.dispatcher.overloads[args].signature
             export = f"{kernel.name.replace('.', '__')}__{i}"
-            out.append((kernel.name, export, signature, kinds, kernel))
+            out.append((kernel, export, signature, kinds))
     return out
 
 
@@ -123,9 +123,9 @@ def build(missions: Sequence[Path] = ()) -> int:
         cc = CC(aot.MODULE)
         cc.output_dir = staging
         table: dict[str, list[dict[str, Any]]] = {}
-        for name, export, signature, kinds, kernel in variants:
+        for kernel, export, signature, kinds in variants:
             cc.export(export, signature)(kernel.py_func)
-            table.setdefault(name, []).append({"export": export, "args": kinds})
+            table.setdefault(kernel.name, []).append({"export": export, "args": kinds})
         cc.compile()
         with open(os.path.join(staging, aot.TABLE), "w", encoding="utf-8") as f:
             json.dump({"numpy": np.__version__, "kernels": table}, f, indent=1, sort_keys=True)
